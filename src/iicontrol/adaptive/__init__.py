@@ -1,0 +1,1 @@
+"""Tools shared by the adaptive laws of both plants (projection, L1 norms)."""

@@ -1,0 +1,55 @@
+"""Figures of the quadrotor scenarios (thesis chapters 5-7) and of table-valued scenarios.
+
+Modules (matplotlib is imported only when a figure is drawn, so importing this
+package is cheap):
+
+- :mod:`iicontrol.plots.quadrotor`: one function per figure type
+  (``path_3d``, ``path_xy``, ``path_yz``, ``euler_angles``, ``control_inputs``,
+  ``position_error``, ``estimation_error``, ``parameter_estimates``, ``rotor_forces``);
+- :mod:`iicontrol.plots.sets`: the thesis figure sets (``chapter5_comparison``,
+  ``chapter5_uncertain``, ``chapter6_observers``, ``chapter7_adaptive``);
+- :mod:`iicontrol.plots.runs`: ``plot_run``, the figures of one run directory;
+- :mod:`iicontrol.plots.maps`: ``stability_heatmap``, ``stability_boundaries``, ``tradeoff``.
+
+Every figure is written as PNG and SVG, atomically and deterministically.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+_EXPORTS = {
+    "path_3d": "quadrotor",
+    "path_xy": "quadrotor",
+    "path_yz": "quadrotor",
+    "euler_angles": "quadrotor",
+    "control_inputs": "quadrotor",
+    "position_error": "quadrotor",
+    "estimation_error": "quadrotor",
+    "parameter_estimates": "quadrotor",
+    "rotor_forces": "quadrotor",
+    "chapter5_comparison": "sets",
+    "chapter5_uncertain": "sets",
+    "chapter6_observers": "sets",
+    "chapter7_adaptive": "sets",
+    "draw_figures": "sets",
+    "plot_run": "runs",
+    "stability_heatmap": "maps",
+    "stability_boundaries": "maps",
+    "tradeoff": "maps",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    return getattr(importlib.import_module(f"{__name__}.{module}"), name)
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -1,0 +1,237 @@
+"""Quadrotor rigid-body model, rotations and rotor mixer (thesis ch. 4, SPEC 3.1).
+
+Equations (corrected as in SPEC section 1, chapter 4)::
+
+    J1(η2) = Rz(ψ) Ry(θ) Rx(φ)                                  (4.3)
+    J2(η2) = [[1, sφ tθ, cφ tθ], [0, cφ, −sφ], [0, sφ/cθ, cφ/cθ]]   (4.5), entry (3,2) corrected
+    η̈1 = −g e3 + J1(η2) e3 u_T/m − (k_t/m) η̇1                   (4.10)
+    η̇2 = J2(η2) ν2
+    ν̇2 = I_M⁻¹(−ν2 × I_M ν2 − I_R (ν2 × e3) Ω − k_r ν2 + τ) + d(t)  (4.14)
+    [τ; u_T] = M f,  M = [[0,l,0,−l],[l,0,−l,0],[d_y,−d_y,d_y,−d_y],[1,1,1,1]]  (4.15), d_y = c_d/k
+    Ω_i = sqrt(max(f_i, 0)/k),  Ω = s·(Ω1 − Ω2 + Ω3 − Ω4)      s = +1 thesis, −1 physical
+
+All functions are compiled with numba and work on scalars and tuples, so that
+the closed loop allocates nothing per step. Parameter vectors follow
+:data:`iicontrol.quadrotor.params.PLANT_PARAM_NAMES`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# indices into a plant parameter vector
+I_M, I_G, I_KT, I_KR, I_IX, I_IY, I_IZ, I_L, I_IR, I_K, I_CD = range(11)
+
+
+@njit(cache=True)
+def rotation_matrix(phi, theta, psi):
+    """J1(η2) = Rz(ψ)Ry(θ)Rx(φ) of (4.3) as a (3, 3) array (body to world)."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    out = np.empty((3, 3))
+    out[0, 0] = cp * ct
+    out[0, 1] = cp * st * sf - sp * cf
+    out[0, 2] = cp * st * cf + sp * sf
+    out[1, 0] = sp * ct
+    out[1, 1] = sp * st * sf + cp * cf
+    out[1, 2] = sp * st * cf - cp * sf
+    out[2, 0] = -st
+    out[2, 1] = ct * sf
+    out[2, 2] = ct * cf
+    return out
+
+
+@njit(cache=True)
+def thrust_axis(phi, theta, psi):
+    """J1(η2) e3, the body z-axis in world coordinates (third column of (4.3))."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    return (cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf)
+
+
+@njit(cache=True)
+def euler_rate_matrix(phi, theta):
+    """Corrected J2(η2) of (4.5) as a (3, 3) array; η̇2 = J2 ν2."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, tt = math.cos(theta), math.tan(theta)
+    out = np.empty((3, 3))
+    out[0, 0] = 1.0
+    out[0, 1] = sf * tt
+    out[0, 2] = cf * tt
+    out[1, 0] = 0.0
+    out[1, 1] = cf
+    out[1, 2] = -sf
+    out[2, 0] = 0.0
+    out[2, 1] = sf / ct
+    out[2, 2] = cf / ct
+    return out
+
+
+@njit(cache=True)
+def euler_rates(phi, theta, p, q, r):
+    """η̇2 = J2(η2) ν2 with the corrected J2 of (4.5)."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, tt = math.cos(theta), math.tan(theta)
+    return (p + sf * tt * q + cf * tt * r, cf * q - sf * r, (sf * q + cf * r) / ct)
+
+
+@njit(cache=True)
+def body_rates_from_euler_rates(phi, theta, a0, a1, a2):
+    """ν2 = J2⁻¹(η2) a, with J2⁻¹ = [[1, 0, −sθ], [0, cφ, sφcθ], [0, −sφ, cφcθ]]."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    return (a0 - st * a2, cf * a1 + sf * ct * a2, -sf * a1 + cf * ct * a2)
+
+
+@njit(cache=True)
+def euler_rate_matrix_dot_times(phi, theta, phid, thetad, p, q, r):
+    """J̇2(η2, η̇2) ν2, with J̇2 = (∂J2/∂φ) φ̇ + (∂J2/∂θ) θ̇ (SPEC 3.1)."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, tt = math.cos(theta), math.tan(theta)
+    sec2 = 1.0 / (ct * ct)
+    # d/dphi rows
+    r0 = (cf * tt * q - sf * tt * r) * phid + (sf * sec2 * q + cf * sec2 * r) * thetad
+    r1 = (-sf * q - cf * r) * phid
+    r2 = (cf / ct * q - sf / ct * r) * phid + (sf * tt / ct * q + cf * tt / ct * r) * thetad
+    return (r0, r1, r2)
+
+
+@njit(cache=True)
+def euler_rate_matrix_transpose_times(phi, theta, a0, a1, a2):
+    """J2(η2)ᵀ a (used by backstepping (5.32))."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, tt = math.cos(theta), math.tan(theta)
+    return (a0, sf * tt * a0 + cf * a1 + sf / ct * a2, cf * tt * a0 - sf * a1 + cf / ct * a2)
+
+
+@njit(cache=True)
+def mixer(f1, f2, f3, f4, arm, d_y):
+    """(4.15): rotor forces -> (τ_p, τ_q, τ_r, u_T)."""
+    return (arm * (f2 - f4), arm * (f1 - f3), d_y * (f1 - f2 + f3 - f4), f1 + f2 + f3 + f4)
+
+
+@njit(cache=True)
+def mixer_inverse(tau_p, tau_q, tau_r, thrust, arm, d_y):
+    """Inverse of (4.15) (SPEC 3.1): (τ, u_T) -> rotor forces (f1, f2, f3, f4), N."""
+    a = 0.25 * thrust
+    b = tau_r / (4.0 * d_y)
+    return (
+        a + b + tau_q / (2.0 * arm),
+        a - b + tau_p / (2.0 * arm),
+        a + b - tau_q / (2.0 * arm),
+        a - b - tau_p / (2.0 * arm),
+    )
+
+
+@njit(cache=True)
+def rotor_speed(force, k):
+    """Ω_i = sqrt(max(f_i, 0)/k), rad/s (SPEC 6.1)."""
+    return math.sqrt(force / k) if force > 0.0 else 0.0
+
+
+@njit(cache=True)
+def net_rotor_speed(f1, f2, f3, f4, k, sign):
+    """Ω = sign·(Ω1 − Ω2 + Ω3 − Ω4) of (4.14); sign +1 thesis, −1 physical (SPEC section 1)."""
+    return sign * (rotor_speed(f1, k) - rotor_speed(f2, k) + rotor_speed(f3, k) - rotor_speed(f4, k))
+
+
+@njit(cache=True)
+def rotational_drift(p, q, r, Omega, I_x, I_y, I_z, I_R, k_r):
+    """F(ν2, Ω) = I_M⁻¹(−ν2 × I_M ν2 − I_R (ν2 × e3) Ω − k_r ν2) of (4.14), rad/s²."""
+    return (
+        ((I_y - I_z) * q * r - I_R * q * Omega - k_r * p) / I_x,
+        ((I_z - I_x) * p * r + I_R * p * Omega - k_r * q) / I_y,
+        ((I_x - I_y) * p * q - k_r * r) / I_z,
+    )
+
+
+@njit(cache=True)
+def torque_compensation(p, q, r, Omega, I_x, I_y, I_z, I_R, k_r):
+    """ν2 × I_M ν2 + I_R (ν2 × e3) Ω + k_r ν2 = −I_M F(ν2, Ω), N·m (the cancelling term of (5.18))."""
+    return (
+        (I_z - I_y) * q * r + I_R * q * Omega + k_r * p,
+        (I_x - I_z) * p * r - I_R * p * Omega + k_r * q,
+        (I_y - I_x) * p * q + k_r * r,
+    )
+
+
+@njit(cache=True)
+def translational_acceleration(vx, vy, vz, ax_b, ay_b, az_b, thrust, m, g, k_t):
+    """η̈1 = −g e3 + (J1 e3) u_T/m − (k_t/m) η̇1 of (4.10); (ax_b, ay_b, az_b) = J1 e3."""
+    s = thrust / m
+    kappa = k_t / m
+    return (ax_b * s - kappa * vx, ay_b * s - kappa * vy, az_b * s - g - kappa * vz)
+
+
+# --------------------------------------------------------------------------- quaternions
+@njit(cache=True)
+def quaternion_from_euler(phi, theta, psi):
+    """Unit quaternion (w, x, y, z) of the ZYX rotation Rz(ψ)Ry(θ)Rx(φ)."""
+    cf, sf = math.cos(0.5 * phi), math.sin(0.5 * phi)
+    ct, st = math.cos(0.5 * theta), math.sin(0.5 * theta)
+    cp, sp = math.cos(0.5 * psi), math.sin(0.5 * psi)
+    return (
+        cf * ct * cp + sf * st * sp,
+        sf * ct * cp - cf * st * sp,
+        cf * st * cp + sf * ct * sp,
+        cf * ct * sp - sf * st * cp,
+    )
+
+
+@njit(cache=True)
+def euler_from_quaternion(w, x, y, z):
+    """ZYX Euler angles (φ, θ, ψ) of a unit quaternion."""
+    phi = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    s = 2.0 * (w * y - z * x)
+    s = min(1.0, max(-1.0, s))
+    theta = math.asin(s)
+    psi = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return (phi, theta, psi)
+
+
+@njit(cache=True)
+def quaternion_derivative(w, x, y, z, p, q, r):
+    """q̇ = ½ q ⊗ (0, ν2) for body rates ν2 = (p, q, r)."""
+    return (
+        0.5 * (-x * p - y * q - z * r),
+        0.5 * (w * p + y * r - z * q),
+        0.5 * (w * q - x * r + z * p),
+        0.5 * (w * r + x * q - y * p),
+    )
+
+
+def plant_derivative(state, forces, params, omega_sign: float = 1.0, disturbance=(0.0, 0.0, 0.0)):
+    """12-state Euler form of SPEC 3.1 driven by rotor forces (numpy reference, not compiled).
+
+    Args:
+        state: ``(x, y, z, vx, vy, vz, φ, θ, ψ, p, q, r)``, shape (12,), SI units, rad.
+        forces: Rotor forces ``(f1, f2, f3, f4)`` in N, shape (4,); negative values are clipped to 0.
+        params: :class:`~iicontrol.quadrotor.params.QuadrotorParams`.
+        omega_sign: +1 thesis convention, −1 physical (SPEC section 1, chapter 4).
+        disturbance: Angular-acceleration disturbance d, rad/s², shape (3,).
+
+    Returns:
+        The state derivative, shape (12,).
+    """
+    s = np.asarray(state, dtype=np.float64)
+    f = np.maximum(np.asarray(forces, dtype=np.float64), 0.0)
+    pr = params
+    tau_p, tau_q, tau_r, thrust = mixer(f[0], f[1], f[2], f[3], pr.l, pr.d_y)
+    omega = net_rotor_speed(f[0], f[1], f[2], f[3], pr.k, omega_sign)
+    ax, ay, az = thrust_axis(s[6], s[7], s[8])
+    acc = translational_acceleration(s[3], s[4], s[5], ax, ay, az, thrust, pr.m, pr.g, pr.k_t)
+    rates = euler_rates(s[6], s[7], s[9], s[10], s[11])
+    fx, fy, fz = rotational_drift(s[9], s[10], s[11], omega, pr.I_x, pr.I_y, pr.I_z, pr.I_R, pr.k_r)
+    out = np.empty(12)
+    out[0:3] = s[3:6]
+    out[3:6] = acc
+    out[6:9] = rates
+    out[9] = fx + tau_p / pr.I_x + disturbance[0]
+    out[10] = fy + tau_q / pr.I_y + disturbance[1]
+    out[11] = fz + tau_r / pr.I_z + disturbance[2]
+    return out

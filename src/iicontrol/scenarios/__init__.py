@@ -1,0 +1,1 @@
+"""Scenario files, their validation, signals (uncertainty, noise, disturbances) and the registry."""

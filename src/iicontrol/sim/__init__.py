@@ -1,0 +1,1 @@
+"""Generic simulation tools: tableaus, the closed-loop engine, delay history, results."""
