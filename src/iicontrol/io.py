@@ -126,3 +126,42 @@ def write_json(path: Path, data: Any) -> None:
     del np
     with atomic_file(path) as fh:
         fh.write(text + "\n")
+
+
+def merge_directory(tmp: Path, out: Path) -> None:
+    """Move every entry of the finished temporary directory ``tmp`` into ``out``.
+
+    If ``out`` does not exist, ``tmp`` is renamed to it (one atomic step);
+    otherwise each entry replaces its namesake in ``out`` atomically, leaving
+    other entries (e.g. variants not rerun) alone.
+    """
+    tmp, out = Path(tmp), Path(out).absolute()
+    if not out.exists():
+        os.replace(tmp, out)
+        return
+    for child in sorted(tmp.iterdir()):
+        target = out / child.name
+        if target.is_dir() and child.is_dir():
+            old = out / f".{child.name}.old-{os.getpid()}"
+            os.replace(target, old)
+            os.replace(child, target)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            if target.is_dir():
+                shutil.rmtree(target)
+            os.replace(child, target)
+    shutil.rmtree(tmp, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def staged_output(out: Path) -> Iterator[Path]:
+    """Yield a temporary directory beside ``out``; merge it into ``out`` when the block succeeds."""
+    out = Path(out).absolute()
+    ensure_writable_parent(out)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    merge_directory(tmp, out)

@@ -89,6 +89,7 @@ class KernelParams(NamedTuple):
     lambda_u: float
     theta4_min: float
     a_m: float
+    k_g: float
     P: float
     k_filter: float
     Gamma: float
@@ -99,6 +100,25 @@ class KernelParams(NamedTuple):
     F_offset: float
     F_amplitude: float
     F_frequency: float
+
+
+def make_params(**values) -> KernelParams:
+    """Build :class:`KernelParams` with every field cast to its declared type.
+
+    Casting keeps the compiled specialisation unique (an int where a float is
+    declared would compile a second version of the kernel).
+    """
+    out = {}
+    for name, kind in KernelParams.__annotations__.items():
+        v = values[name]
+        kind = getattr(kind, "__forward_arg__", kind)
+        if kind in ("int", int):
+            out[name] = int(v)
+        elif kind in ("float", float):
+            out[name] = float(v)
+        else:
+            out[name] = np.ascontiguousarray(v, dtype=np.float64)
+    return KernelParams(**out)
 
 
 @njit(cache=True)
@@ -157,9 +177,10 @@ def closed_loop_rhs(s, x, H_b, H_d, Psi_b, Psi_d, p, dx, aux):
         aux[AUX_TRUE + 2] = a2
         aux[AUX_TRUE + 3] = theta4
     else:
-        kg_r = p.a_m * H_ref
+        # k_g r with r = H_ref (literal, (8.26)) or r = H_ref + H'_ref/a_m (exact tracking)
+        kg_r = p.k_g * H_ref
         if p.law == 0:
-            kg_r += Psi_ref
+            kg_r += p.k_g * Psi_ref / p.a_m
         F = l1_adaptive(
             H, H_b, H_d, x[1:8], kg_r, p.a_m, p.P, p.k_filter, p.Gamma, p.bounds,
             p.omega_lo, p.omega_hi, p.eps, p.G, p.F_max, dx[1:8],

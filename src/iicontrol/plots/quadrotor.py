@@ -148,6 +148,7 @@ def path_yz(runs: Runs, path_stem: Path, title: str) -> list[Path]:
 
 def _stacked(
     runs: Runs,
+    drawn: Runs,
     path_stem: Path,
     title: str,
     panels: list[tuple[str, str]],
@@ -156,17 +157,20 @@ def _stacked(
     height: float = 2.3,
     extra: Any = None,
 ) -> list[Path]:
-    """Draw one time-series panel per ``(key, ylabel)`` with ``draw(ax, key, name, run, colour)``."""
+    """Draw one time-series panel per ``(key, ylabel)`` with ``draw(ax, key, name, run, colour)``.
+
+    Colours come from the position of each variant in ``runs``; the ``drawn`` runs are drawn.
+    """
     colours = colours_for(runs)
     with figure(len(panels), 1, figsize=(8.0, 1.2 + height * len(panels))) as fig:
         axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
         for ax, (key, ylabel) in zip(axes, panels, strict=True):
-            for name, run in runs.items():
+            for name, run in drawn.items():
                 draw(ax, key, name, run, colours[name])
             ax.set_ylabel(ylabel)
             if extra is not None:
                 extra(ax, key)
-        mark_divergence_time(axes, runs, colours)
+        mark_divergence_time(axes, drawn, colours)
         finish_time_axes(axes, fig, title)
         return save_figure(fig, path_stem)
 
@@ -190,7 +194,7 @@ def euler_angles(runs: Runs, path_stem: Path, title: str) -> list[Path]:
             style = {"color": colour, "linestyle": "--", "linewidth": 1.0}
             _line(ax, t, np.rad2deg(v), label=f"{name} (reference)", **style)
 
-    return _stacked(_with(runs, "t"), path_stem, title, panels, draw)
+    return _stacked(runs, _with(runs, "t"), path_stem, title, panels, draw)
 
 
 def control_inputs(runs: Runs, path_stem: Path, title: str) -> list[Path]:
@@ -204,7 +208,7 @@ def control_inputs(runs: Runs, path_stem: Path, title: str) -> list[Path]:
             t, v = paired(run, "t", key)
             _line(ax, t, v, color=colour, linewidth=1.0, label=name)
 
-    return _stacked(_with(runs, "t"), path_stem, title, panels, draw)
+    return _stacked(runs, _with(runs, "t"), path_stem, title, panels, draw)
 
 
 def position_error(runs: Runs, path_stem: Path, title: str) -> list[Path]:
@@ -226,7 +230,7 @@ def position_error(runs: Runs, path_stem: Path, title: str) -> list[Path]:
         ax.set_yscale("log")
 
     return _stacked(
-        drawn, path_stem, title, [("err", "position error norm [m]")], draw, height=3.8, extra=extra
+        runs, drawn, path_stem, title, [("err", "position error norm [m]")], draw, height=3.8, extra=extra
     )
 
 
@@ -244,9 +248,9 @@ def estimation_error(runs: Runs, path_stem: Path, title: str) -> list[Path]:
     def draw(ax: Any, key: str, name: str, run: Any, colour: str) -> None:
         if has(run, "t", key, f"{key}_hat"):
             t, v, v_hat = paired(run, "t", key, f"{key}_hat")
-            _line(ax, t, v_hat - v, color=colour, linewidth=0.8, label=name)
+            _line(ax, t, v_hat - v, color=colour, linewidth=0.8, alpha=0.85, label=name)
 
-    return _stacked(_with(runs, "t"), path_stem, title, panels, draw)
+    return _stacked(runs, _with(runs, "t"), path_stem, title, panels, draw)
 
 
 def adaptive_estimate_columns(runs: Runs) -> list[str]:
@@ -288,11 +292,11 @@ def parameter_estimates(runs: Runs, path_stem: Path, title: str) -> list[Path]:
     that has the column is drawn solid in its colour, the matching true value
     (see :func:`true_column_for`) dashed in the same colour.
     """
+    colours = colours_for(runs)
     runs = _with(runs, "t")
     estimates = adaptive_estimate_columns(runs)
     if not estimates:
         return []
-    colours = colours_for(runs)
     ncols = min(3, len(estimates))
     nrows = -(-len(estimates) // ncols)
     with figure(figsize=(4.2 * ncols + 0.8, 1.0 + 2.4 * nrows)) as fig:
@@ -342,7 +346,7 @@ def rotor_forces(runs: Runs, path_stem: Path, title: str) -> list[Path]:
             0.0, color="black", linestyle=":", linewidth=1.2, label="clip (0 N)" if key == first else None
         )
 
-    return _stacked(_with(runs, "t"), path_stem, title, panels, draw, height=1.9, extra=extra)
+    return _stacked(runs, _with(runs, "t"), path_stem, title, panels, draw, height=1.9, extra=extra)
 
 
 def position_error_values(run: Any) -> tuple[np.ndarray, np.ndarray] | None:

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from iicontrol.plots import quadrotor, sets
+from iicontrol.plots._common import decimate
 from iicontrol.plots.runs import plot_run, run_figure_stems
 from iicontrol.sim.result import Result
 
@@ -241,3 +242,18 @@ def test_import_is_cheap() -> None:
     code += "print(any(m.startswith(('matplotlib', 'pandas')) for m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_decimate_keeps_extremes_and_ends() -> None:
+    rng = np.random.default_rng(3)
+    t = np.linspace(0.0, 30.0, 30001)
+    v = rng.standard_normal(t.size)
+    v[12345] = 50.0
+    v[20000] = np.nan
+    td, vd = decimate(t, v, max_points=2000)
+    assert td.size <= 2002
+    assert td[0] == t[0] and td[-1] == t[-1]
+    assert np.nanmax(vd) == 50.0 and np.nanmin(vd) == np.nanmin(v)
+    assert np.isin(td, t).all() and np.all(np.diff(td) > 0)
+    short_t, short_v = decimate(t[:10], v[:10])
+    assert np.array_equal(short_t, t[:10]) and np.array_equal(short_v, v[:10])

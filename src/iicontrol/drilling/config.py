@@ -1,0 +1,377 @@
+"""Validated configuration of a drilling scenario (TOML, SPEC 6.13; pydantic v2).
+
+Sections: ``[scenario]``, ``[sim]``, ``[plant]``, ``[initial]``,
+``[reference]``, ``[inner]`` (a tagged union on ``controller``),
+``[uncertainty.K_anis]``, ``[uncertainty.WOB]`` and ``[variants.<name>]``
+(dotted-key overrides, applied by :func:`resolve_variant` or the registry).
+Units are SI; the independent variable is the drilled distance ``s`` in m, so
+``sim.duration`` and the step ``sim.ds`` (alias ``sim.dt``) are in m. Unknown
+keys are errors; every error names the field and the allowed range.
+
+Defaults are the binding ones of SPEC section 2 (drilling rows) and 6.6-6.8.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Mapping
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from ..errors import ConfigError
+from .model import DrillingParams, check_constant_point
+
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ScenarioSection(_Model):
+    """``[scenario]``: identification."""
+
+    name: str = "drilling"
+    description: str = ""
+    thesis: str = ""
+    plant: Literal["drilling"] = "drilling"
+
+
+class SimSection(_Model):
+    """``[sim]``: fixed-step integration over the drilled distance (SPEC 6.6)."""
+
+    duration: Annotated[float, Field(gt=0, le=1e5, allow_inf_nan=False)] = 200.0
+    ds: Annotated[float, Field(gt=0, le=10.0, allow_inf_nan=False)] = 1e-3
+    integrator: Literal["rk4", "heun", "euler"] = "rk4"
+    control: Literal["continuous"] = "continuous"
+    seed: Annotated[int, Field(ge=0)] = 0
+    save_every: Annotated[int, Field(ge=1)] = 10
+    metrics_window: tuple[Finite, Finite] = (150.0, 200.0)
+    divergence_error: Positive = 1.0
+
+    @model_validator(mode="before")
+    @classmethod
+    def _dt_alias(cls, data: Any) -> Any:
+        if isinstance(data, Mapping) and "dt" in data:
+            data = dict(data)
+            if "ds" in data:
+                raise ValueError("give the step as sim.ds or sim.dt, not both")
+            data["ds"] = data.pop("dt")
+        return data
+
+    @model_validator(mode="after")
+    def _check(self) -> SimSection:
+        if self.metrics_window[0] > self.metrics_window[1]:
+            raise ValueError(f"sim.metrics_window: need lo <= hi, got {list(self.metrics_window)}")
+        if self.duration / self.ds > 5e7:
+            raise ValueError(f"sim.ds: duration/ds = {self.duration / self.ds:.3g} steps; allowed <= 5e7")
+        return self
+
+
+class PlantSection(_Model):
+    """``[plant]``: EFFSZM geometry (8.32), parameters and C_f reading (SPEC 3.10, 6.8)."""
+
+    a: Positive = 0.305
+    b: Positive = 0.953
+    c: Positive = 1.407
+    d: Positive = 2.0
+    K_flex: Positive = 8.577e5
+    K_anis: Positive = 1.0
+    WOB: Positive = 5e4
+    K_anis_nominal: Positive = 10.0
+    WOB_nominal: Positive = 8.9e4
+    K_anis_range: tuple[Positive, Positive] = (1.0, 10.0)
+    WOB_range: tuple[Positive, Positive] = (5e4, 8.9e4)
+    cf_formula: Literal["regularized", "literal"] = "regularized"
+    F_pad_max: Positive = 1e7
+    V_offset: Finite = 0.0
+    V_amplitude: Finite = 0.0
+    V_frequency: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
+
+    @model_validator(mode="after")
+    def _check(self) -> PlantSection:
+        if not (self.a < self.b < self.c < self.d):
+            raise ValueError(
+                f"plant geometry: need 0 < a < b < c < d, got a={self.a}, b={self.b}, c={self.c}, d={self.d}"
+            )
+        for name in ("K_anis", "WOB"):
+            lo, hi = getattr(self, f"{name}_range")
+            if lo > hi:
+                raise ValueError(f"plant.{name}_range: need lo <= hi, got [{lo}, {hi}]")
+            for key in (name, f"{name}_nominal"):
+                v = getattr(self, key)
+                if not lo <= v <= hi:
+                    raise ValueError(f"plant.{key} = {v} outside the allowed range [{lo:g}, {hi:g}] (8.31)")
+        return self
+
+    def params(self) -> DrillingParams:
+        """The immutable model parameters."""
+        return DrillingParams(
+            a=self.a, b=self.b, c=self.c, d=self.d, K_flex=self.K_flex,
+            K_anis_nominal=self.K_anis_nominal, WOB_nominal=self.WOB_nominal,
+            K_anis_range=tuple(self.K_anis_range), WOB_range=tuple(self.WOB_range),
+            F_pad_max=self.F_pad_max,
+        )
+
+
+class InitialSection(_Model):
+    """``[initial]``: H(0) and the constant history H on [−d, 0) (SPEC 6.6: both 0)."""
+
+    H: Finite = 0.0
+    history: Finite = 0.0
+
+
+class ReferenceSection(_Model):
+    """``[reference]``: ``sine-ramp`` H_ref = A sin(ω s) + slope·s + offset, or ``piecewise-psi``."""
+
+    kind: Literal["sine-ramp", "piecewise-psi"] = "sine-ramp"
+    amplitude: Finite = 0.1
+    frequency: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.05
+    slope: Finite = 0.005
+    offset: Finite = 0.0
+    psi_breakpoints: list[Positive] = Field(default_factory=lambda: [50.0, 120.0])
+    psi_values: list[Finite] = Field(default_factory=lambda: [0.0, 0.02, 0.01])
+
+    @model_validator(mode="after")
+    def _check(self) -> ReferenceSection:
+        bp = self.psi_breakpoints
+        if any(b2 <= b1 for b1, b2 in zip(bp, bp[1:], strict=False)):
+            raise ValueError(f"reference.psi_breakpoints: must be strictly increasing, got {bp}")
+        if len(self.psi_values) != len(bp) + 1:
+            raise ValueError(
+                f"reference.psi_values: need len(psi_breakpoints) + 1 = {len(bp) + 1} values, "
+                f"got {len(self.psi_values)}"
+            )
+        return self
+
+
+class IIInner(_Model):
+    """``[inner]`` for ``ii-adaptive`` (SPEC 3.11, section 2)."""
+
+    controller: Literal["ii-adaptive"]
+    K: Positive = 1.0
+    gamma: tuple[Positive, Positive, Positive, Positive] = (5.0, 5.0, 5.0, 0.5)
+    lambda_u: Positive = 50.0
+    theta4_min: Positive = 0.3
+    theta_hat0: tuple[Finite, Finite, Finite, Finite] | None = None
+    reference_law: Literal["exact", "literal"] = "exact"
+
+
+class L1Inner(_Model):
+    """``[inner]`` for ``l1-adaptive`` (SPEC 3.12, section 2).
+
+    ``theta_hat0`` is (θ̂0, θ̂1, θ̂2, σ̂, ω̂) at s = 0; default the nominal values.
+    ``reference_law`` defaults to the thesis's ``literal`` k_g r = a_m H_ref (8.26).
+    """
+
+    controller: Literal["l1-adaptive"]
+    a_m: Positive = 2.0
+    Q: Positive = 1.0
+    k_g: Positive | None = None
+    k: Positive = 20.0
+    Gamma: Positive = 2e4
+    bounds: tuple[Positive, Positive, Positive, Positive] = (60.0, 60.0, 60.0, 60.0)
+    omega_bounds: tuple[Positive, Positive] = (0.5, 20.0)
+    eps: Positive = 0.1
+    theta_hat0: tuple[Finite, Finite, Finite, Finite, Finite] | None = None
+    reference_law: Literal["exact", "literal"] = "literal"
+
+    @field_validator("bounds", mode="before")
+    @classmethod
+    def _scalar_bound(cls, v: Any) -> Any:
+        return (v, v, v, v) if isinstance(v, (int, float)) else v
+
+    @model_validator(mode="after")
+    def _check(self) -> L1Inner:
+        lo, hi = self.omega_bounds
+        if not lo < hi:
+            raise ValueError(f"inner.omega_bounds: need 0 < omega_l < omega_u, got [{lo}, {hi}]")
+        if self.theta_hat0 is not None:
+            th = self.theta_hat0
+            for i, name in enumerate(("theta0", "theta1", "theta2", "sigma")):
+                if abs(th[i]) > self.bounds[i]:
+                    raise ValueError(f"inner.theta_hat0: {name} = {th[i]} outside [-{self.bounds[i]}, {self.bounds[i]}]")
+            if not lo <= th[4] <= hi:
+                raise ValueError(f"inner.theta_hat0: omega = {th[4]} outside inner.omega_bounds [{lo}, {hi}]")
+        return self
+
+
+class KnownInner(_Model):
+    """``[inner]`` for ``known-parameters``: (8.5) with the true parameters (baseline, F18)."""
+
+    controller: Literal["known-parameters"]
+    K: Positive = 1.0
+    reference_law: Literal["exact", "literal"] = "exact"
+
+
+class OpenLoopInner(_Model):
+    """``[inner]`` for ``open-loop``: F_pad(s) = F_offset + F_amplitude sin(F_frequency s), N."""
+
+    controller: Literal["open-loop"]
+    F_offset: Finite = 0.0
+    F_amplitude: Finite = 0.0
+    F_frequency: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
+
+
+Inner = Annotated[IIInner | L1Inner | KnownInner | OpenLoopInner, Field(discriminator="controller")]
+
+_GAUSS_DEFAULTS = {
+    "K_anis": {"mean": 5.5, "sd": 1.5},
+    "WOB": {"mean": 6.95e4, "sd": 6.5e3},
+}
+
+
+class ParameterProcess(_Model):
+    """``[uncertainty.<K_anis|WOB>]``: ``constant`` or ``gauss`` (SPEC section 2).
+
+    ``gauss``: clip(N(mean, sd²), lo, hi) resampled every ``hold`` m and low-pass
+    filtered with distance constant ``tau`` m; lo/hi default to the plant range.
+    """
+
+    kind: Literal["constant", "gauss"] = "constant"
+    value: Positive | None = None
+    mean: Positive | None = None
+    sd: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None
+    lo: Positive | None = None
+    hi: Positive | None = None
+    hold: Positive = 5.0
+    tau: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 1.0
+
+
+class UncertaintySection(_Model):
+    """``[uncertainty]``: processes of the unknown parameters."""
+
+    K_anis: ParameterProcess = ParameterProcess()
+    WOB: ParameterProcess = ParameterProcess()
+
+
+class DrillingConfig(_Model):
+    """A complete drilling scenario (one variant, or a file with ``[variants]``)."""
+
+    scenario: ScenarioSection = ScenarioSection()
+    sim: SimSection = SimSection()
+    plant: PlantSection = PlantSection()
+    initial: InitialSection = InitialSection()
+    reference: ReferenceSection = ReferenceSection()
+    inner: Inner = Field(default_factory=lambda: IIInner(controller="ii-adaptive"))
+    uncertainty: UncertaintySection = UncertaintySection()
+    variants: dict[str, dict[str, Any]] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _check(self) -> DrillingConfig:
+        pl = self.plant
+        for name in ("K_anis", "WOB"):
+            proc: ParameterProcess = getattr(self.uncertainty, name)
+            lo_r, hi_r = getattr(pl, f"{name}_range")
+            if proc.kind == "constant":
+                v = proc.value if proc.value is not None else getattr(pl, name)
+                if not lo_r <= v <= hi_r:
+                    raise ValueError(f"uncertainty.{name}.value = {v} outside the allowed range [{lo_r:g}, {hi_r:g}]")
+            else:
+                lo = proc.lo if proc.lo is not None else lo_r
+                hi = proc.hi if proc.hi is not None else hi_r
+                if not (lo_r <= lo <= hi <= hi_r):
+                    raise ValueError(
+                        f"uncertainty.{name}: clip interval [{lo:g}, {hi:g}] must lie in the plant range "
+                        f"[{lo_r:g}, {hi_r:g}]"
+                    )
+        if self.uncertainty.K_anis.kind == "constant" and self.uncertainty.WOB.kind == "constant":
+            K, W = self.constant_point()
+            check_constant_point(K, W, pl.cf_formula, pl.params(), "plant.K_anis")
+        return self
+
+    def constant_point(self) -> tuple[float, float]:
+        """(K_anis, WOB) used when the processes are constant."""
+        u = self.uncertainty
+        K = u.K_anis.value if u.K_anis.value is not None else self.plant.K_anis
+        W = u.WOB.value if u.WOB.value is not None else self.plant.WOB
+        return K, W
+
+    def process(self, name: str) -> dict[str, float]:
+        """Resolved gauss parameters (mean, sd, lo, hi, hold, tau) of ``uncertainty.<name>``."""
+        proc: ParameterProcess = getattr(self.uncertainty, name)
+        lo_r, hi_r = getattr(self.plant, f"{name}_range")
+        d = _GAUSS_DEFAULTS[name]
+        return {
+            "mean": proc.mean if proc.mean is not None else d["mean"],
+            "sd": proc.sd if proc.sd is not None else d["sd"],
+            "lo": proc.lo if proc.lo is not None else lo_r,
+            "hi": proc.hi if proc.hi is not None else hi_r,
+            "hold": proc.hold,
+            "tau": proc.tau,
+        }
+
+    def resolved(self) -> dict[str, Any]:
+        """Plain data of this config without ``variants`` (what a run directory's config.toml holds)."""
+        data = self.model_dump(mode="json")
+        data.pop("variants", None)
+        return data
+
+
+def _format_errors(exc: ValidationError) -> str:
+    parts = []
+    for err in exc.errors():
+        loc = ".".join(str(p) for p in err["loc"] if not (isinstance(p, str) and p in _TAGS))
+        msg = err["msg"].removeprefix("Value error, ")
+        parts.append(f"{loc}: {msg}" if loc else msg)
+    return "; ".join(parts)
+
+
+_TAGS = {"ii-adaptive", "l1-adaptive", "known-parameters", "open-loop"}
+
+
+def validate_config(data: Mapping[str, Any]) -> DrillingConfig:
+    """Validate plain data (a parsed TOML) into a :class:`DrillingConfig`.
+
+    Raises:
+        ConfigError: One line per problem, each naming the field and the allowed values.
+    """
+    try:
+        return DrillingConfig.model_validate(dict(data))
+    except ValidationError as exc:
+        raise ConfigError(_format_errors(exc)) from None
+
+
+def set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
+    """Set ``data[a][b][c] = value`` for ``key = "a.b.c"`` (creating tables as needed)."""
+    parts = key.split(".")
+    node = data
+    for part in parts[:-1]:
+        nxt = node.setdefault(part, {})
+        if not isinstance(nxt, dict):
+            raise ConfigError(f"{key}: {part!r} is not a table")
+        node = nxt
+    node[parts[-1]] = value
+
+
+def resolve_variant(
+    raw: Mapping[str, Any], variant: str | None = None, overrides: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """Apply ``[variants.<variant>]`` and dotted ``overrides`` to a scenario's plain data.
+
+    Returns:
+        A new dict without ``variants``, ready for :func:`validate_config`.
+
+    Raises:
+        ConfigError: For an unknown variant.
+    """
+    data = copy.deepcopy(dict(raw))
+    variants = data.pop("variants", {}) or {}
+    if variant is not None:
+        if variant not in variants:
+            allowed = ", ".join(variants) or "(none)"
+            raise ConfigError(f"--variant: unknown variant {variant!r}; allowed: {allowed}")
+        for key, value in variants[variant].items():
+            set_dotted(data, key, value)
+    for key, value in (overrides or {}).items():
+        set_dotted(data, key, value)
+    return data
+
+
+def steps_of(cfg: DrillingConfig) -> int:
+    """Number of steps covering ``sim.duration`` (rounded when within 1e-9 steps)."""
+    q = cfg.sim.duration / cfg.sim.ds
+    return int(round(q)) if abs(q - round(q)) < 1e-9 * max(1.0, q) else int(math.ceil(q))
