@@ -157,6 +157,8 @@ def run_kernel(
     if abs(n_steps * first.dt - first.duration) > 1e-9 * max(1.0, first.duration):
         raise ConfigError(f"sim.dt: duration {first.duration} is not a whole number of steps of {first.dt}")
     keep = first.keep_timeseries if keep_timeseries is None else keep_timeseries
+    if keep is None:  # SPEC 6.14: large batches keep metrics only unless asked
+        keep = len(configs) <= 100
     n_save = n_steps // first.save_every + 1 if keep else 0
     TS = np.zeros((len(configs), n_save, L.LOG_SIZE))
     MET = np.zeros((len(configs), L.METRIC_SIZE))
@@ -228,10 +230,9 @@ def columns_from_rows(rows: np.ndarray, cfg: QuadrotorConfig) -> dict[str, np.nd
     for j, name in enumerate(PLANT_PARAM_NAMES):
         if name in cfg.uncertainty and cfg.uncertainty[name].kind != "none":
             cols[f"{name}_true"] = rows[:, L.L_TRUE + j].copy()
-    if ctrl == "ii-adaptive":
-        for axis, a in (("p", 0), ("q", 1), ("r", 2)):
+    if ctrl == "ii-adaptive":  # the per-axis drag estimates all estimate the plant's k_r
+        for axis in ("p", "q", "r"):
             cols[f"k_r_{axis}_true"] = rows[:, L.L_TRUE + PLANT_PARAM_NAMES.index("k_r")].copy()
-            del a
     cols["clipped"] = rows[:, L.C["clipped"]].copy()
     return cols
 

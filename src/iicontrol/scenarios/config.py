@@ -73,7 +73,7 @@ class SimSection(Section):
     control: Literal["continuous", "sampled"] = "continuous"
     seed: int = Field(0, ge=0, lt=2**63)
     save_every: int = Field(1, ge=1)
-    keep_timeseries: bool = True
+    keep_timeseries: bool | None = Field(None, description="keep time series (default: only for batches of at most 100)")
 
     @model_validator(mode="after")
     def _steps(self):
