@@ -58,6 +58,7 @@ def first_order_l1_norm(a: float, c: float) -> float:
 
     Raises:
         ConfigError: If a or c is not positive.
+
     """
     a = _positive("a", a)
     c = _positive("c", c)
@@ -88,28 +89,32 @@ def _as_num_den(system: Any) -> tuple[np.ndarray, np.ndarray]:
     return num, den
 
 
-def l1_norm_numeric(system: Any, *, n_points: int = 400_001, t_end: float | None = None) -> float:
+def l1_norm_numeric(system: Any, *, n_points: int = 4001, t_end: float | None = None) -> float:
     """‖G‖_L1 of a stable SISO LTI system by integrating |impulse response|.
 
-    A direct feedthrough D contributes |D| (the impulse). The response is
-    evaluated exactly on a uniform grid by the matrix exponential of the
-    realisation; zero crossings are located by linear interpolation so the
-    trapezoid rule is not spoilt by the kinks of |g|.
+    The impulse response ``g(t) = C e^{At} B`` of a realisation is sampled on a
+    uniform grid to bracket its sign changes; each crossing is refined by Brent's
+    method, and g is integrated *exactly* between consecutive crossings
+    (``∫ g = C A⁻¹ (e^{A t2} − e^{A t1}) B``), including the tail beyond the grid.
+    A direct feedthrough D contributes |D| (the impulse).
 
     Args:
         system: ``(num, den)`` coefficient sequences (highest power first), a scipy
             ``lti``/``TransferFunction`` or a python-control ``TransferFunction``.
-        n_points: Number of grid points.
-        t_end: Integration horizon; default 40 / (slowest pole's decay rate).
+        n_points: Minimum number of grid points used to bracket the sign changes (refined so
+            that the grid step is at most 0.02 / max|pole|).
+        t_end: Grid horizon; default 40 / (slowest pole's decay rate).
 
     Returns:
         The L1 norm.
 
     Raises:
         ConfigError: If the system is improper or not asymptotically stable.
+
     """
     from scipy import signal
     from scipy.linalg import expm
+    from scipy.optimize import brentq
 
     num, den = _as_num_den(system)
     poles = np.roots(den)
@@ -124,22 +129,64 @@ def l1_norm_numeric(system: Any, *, n_points: int = 400_001, t_end: float | None
     horizon = t_end if t_end is not None else 40.0 / slow
     n = int(max(n_points, 1000))
     dt = horizon / (n - 1)
-    if dt * fast > 0.05:  # refine so the fastest mode is resolved
-        n = int(math.ceil(horizon * fast / 0.05)) + 1
+    if dt * fast > 0.02:  # resolve the fastest mode (and any oscillation) when bracketing sign changes
+        n = int(math.ceil(horizon * fast / 0.02)) + 1
         dt = horizon / (n - 1)
+    b_vec = b_ss[:, 0]
+    c_vec = c_ss[0]
     phi = expm(a_ss * dt)
-    x = b_ss[:, 0].copy()
-    g = np.empty(n)
+    xs = np.empty((n, b_vec.size))
+    x = b_vec.copy()
     for i in range(n):
-        g[i] = float(c_ss[0] @ x)
+        xs[i] = x
         x = phi @ x
-    total = 0.0
-    ag = np.abs(g)
-    seg = 0.5 * dt * (ag[:-1] + ag[1:])
-    cross = np.nonzero(g[:-1] * g[1:] < 0)[0]
-    seg[cross] = 0.5 * dt * (g[cross] ** 2 + g[cross + 1] ** 2) / (ag[cross] + ag[cross + 1])
-    total = float(seg.sum())
+    g = xs @ c_vec
+
+    def state(t: float) -> np.ndarray:
+        return expm(a_ss * t) @ b_vec
+
+    def gt(t: float) -> float:
+        return float(c_vec @ state(t))
+
+    crossings = []
+    for i in np.nonzero(g[:-1] * g[1:] < 0)[0]:
+        t0, t1 = i * dt, (i + 1) * dt
+        f0, f1 = gt(t0), gt(t1)
+        if f0 * f1 < 0:
+            crossings.append(brentq(gt, t0, t1, xtol=1e-15, rtol=4 * np.finfo(float).eps))
+        else:  # the crossing is at a grid point to rounding
+            crossings.append(t0 if abs(f0) <= abs(f1) else t1)
+    ca_inv = np.linalg.solve(a_ss.T, c_vec)  # (C A⁻¹)ᵀ
+    points = [b_vec] + [state(t) for t in crossings] + [np.zeros_like(b_vec)]  # x(0), x(t_k), x(∞) = 0
+    total = sum(abs(float(ca_inv @ (x2 - x1))) for x1, x2 in zip(points[:-1], points[1:], strict=True))
     return total + feed
+
+
+def filter_l1_norm(a: float, filter_tf: Any, **kwargs: Any) -> float:
+    """‖H (C − 1)‖_L1 for H = 1/(s + a) and any stable, strictly proper low-pass C(s) with C(0) = 1.
+
+    Args:
+        a: Reference-model pole a > 0.
+        filter_tf: C(s) as ``(num, den)``, a scipy or a python-control transfer function.
+        **kwargs: Passed to :func:`l1_norm_numeric`.
+
+    Returns:
+        The L1 norm of G(s) = (num − den) / ((s + a) den) (thesis (8.30), (3.29)).
+
+    Raises:
+        ConfigError: If a ≤ 0, C is not strictly proper, or C(0) ≠ 1.
+
+    """
+    a = _positive("a", a)
+    num, den = _as_num_den(filter_tf)
+    if num.size >= den.size:
+        raise ConfigError("filter: C(s) must be strictly proper (deg num < deg den)")
+    dc = num[-1] / den[-1] if den[-1] != 0 else math.inf
+    if not abs(dc - 1.0) < 1e-9:
+        raise ConfigError(f"filter: C(0) must be 1 (DC gain of the L1 filter), got {dc:.6g}")
+    num_g = np.polysub(num, den)
+    den_g = np.polymul([1.0, a], den)
+    return l1_norm_numeric((num_g, den_g), **kwargs)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -187,6 +234,7 @@ def quadrotor_lipschitz(
 
     Returns:
         ``{"L", "L_axes" (per row), "jacobian_bound" (3×3)}``.
+
     """
     a = _positive("a", a)
     ix, iy, iz = (_positive(f"inertia[{i}]", v) for i, v in enumerate(inertia))
@@ -243,6 +291,7 @@ def quadrotor_l1_condition(
 
     Raises:
         ConfigError: On a non-positive a, k, inertia or ρ.
+
     """
     a = _positive("a", a)
     k = _positive("k", k)
@@ -303,6 +352,7 @@ def drilling_l1_condition(
 
     Raises:
         ConfigError: On a non-positive a_m, k or an empty ω range.
+
     """
     a_m = _positive("a_m", a_m)
     k = _positive("k", k)

@@ -86,6 +86,7 @@ def ii_adaptive(H, H_b, H_d, Psi_b, Psi_d, V, V_dot, xc, v, b, G, gamma, lam_u, 
 
     Returns:
         The applied force F_pad = u_f, N.
+
     """
     u_f = xc[4]
     phi2 = H_b - V

@@ -52,6 +52,7 @@ def l1_adaptive(H, H_b, H_d, xc, kg_r, a_m, P, k, Gamma, bounds, om_lo, om_hi, e
 
     Returns:
         The applied force F_pad, N.
+
     """
     x_hat = xc[0]
     ubar = xc[6]

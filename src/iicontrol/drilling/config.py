@@ -21,7 +21,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..errors import ConfigError
-from .model import DrillingParams, check_constant_point
+from .model import CF_SINGULAR_THRESHOLD, DrillingParams, check_constant_point
 
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
@@ -86,6 +86,7 @@ class PlantSection(_Model):
     K_anis_range: tuple[Positive, Positive] = (1.0, 10.0)
     WOB_range: tuple[Positive, Positive] = (5e4, 8.9e4)
     cf_formula: Literal["regularized", "literal"] = "regularized"
+    cf_singular_threshold: Positive = CF_SINGULAR_THRESHOLD
     F_pad_max: Positive = 1e7
     V_offset: Finite = 0.0
     V_amplitude: Finite = 0.0
@@ -108,7 +109,7 @@ class PlantSection(_Model):
         return self
 
     def params(self) -> DrillingParams:
-        """The immutable model parameters."""
+        """Return the immutable model parameters."""
         return DrillingParams(
             a=self.a, b=self.b, c=self.c, d=self.d, K_flex=self.K_flex,
             K_anis_nominal=self.K_anis_nominal, WOB_nominal=self.WOB_nominal,
@@ -193,7 +194,8 @@ class L1Inner(_Model):
             th = self.theta_hat0
             for i, name in enumerate(("theta0", "theta1", "theta2", "sigma")):
                 if abs(th[i]) > self.bounds[i]:
-                    raise ValueError(f"inner.theta_hat0: {name} = {th[i]} outside [-{self.bounds[i]}, {self.bounds[i]}]")
+                    b = self.bounds[i]
+                    raise ValueError(f"inner.theta_hat0: {name} = {th[i]} outside [-{b}, {b}]")
             if not lo <= th[4] <= hi:
                 raise ValueError(f"inner.theta_hat0: omega = {th[4]} outside inner.omega_bounds [{lo}, {hi}]")
         return self
@@ -269,7 +271,9 @@ class DrillingConfig(_Model):
             if proc.kind == "constant":
                 v = proc.value if proc.value is not None else getattr(pl, name)
                 if not lo_r <= v <= hi_r:
-                    raise ValueError(f"uncertainty.{name}.value = {v} outside the allowed range [{lo_r:g}, {hi_r:g}]")
+                    raise ValueError(
+                        f"uncertainty.{name}.value = {v} outside the allowed range [{lo_r:g}, {hi_r:g}]"
+                    )
             else:
                 lo = proc.lo if proc.lo is not None else lo_r
                 hi = proc.hi if proc.hi is not None else hi_r
@@ -280,7 +284,7 @@ class DrillingConfig(_Model):
                     )
         if self.uncertainty.K_anis.kind == "constant" and self.uncertainty.WOB.kind == "constant":
             K, W = self.constant_point()
-            check_constant_point(K, W, pl.cf_formula, pl.params(), "plant.K_anis")
+            check_constant_point(K, W, pl.cf_formula, pl.params(), "plant.K_anis", pl.cf_singular_threshold)
         return self
 
     def constant_point(self) -> tuple[float, float]:
@@ -291,7 +295,7 @@ class DrillingConfig(_Model):
         return K, W
 
     def process(self, name: str) -> dict[str, float]:
-        """Resolved gauss parameters (mean, sd, lo, hi, hold, tau) of ``uncertainty.<name>``."""
+        """Return the resolved gauss parameters (mean, sd, lo, hi, hold, tau) of ``uncertainty.<name>``."""
         proc: ParameterProcess = getattr(self.uncertainty, name)
         lo_r, hi_r = getattr(self.plant, f"{name}_range")
         d = _GAUSS_DEFAULTS[name]
@@ -328,6 +332,7 @@ def validate_config(data: Mapping[str, Any]) -> DrillingConfig:
 
     Raises:
         ConfigError: One line per problem, each naming the field and the allowed values.
+
     """
     try:
         return DrillingConfig.model_validate(dict(data))
@@ -357,6 +362,7 @@ def resolve_variant(
 
     Raises:
         ConfigError: For an unknown variant.
+
     """
     data = copy.deepcopy(dict(raw))
     variants = data.pop("variants", {}) or {}
@@ -372,6 +378,6 @@ def resolve_variant(
 
 
 def steps_of(cfg: DrillingConfig) -> int:
-    """Number of steps covering ``sim.duration`` (rounded when within 1e-9 steps)."""
+    """Return the number of steps covering ``sim.duration`` (rounded when within 1e-9 steps)."""
     q = cfg.sim.duration / cfg.sim.ds
     return int(round(q)) if abs(q - round(q)) < 1e-9 * max(1.0, q) else int(math.ceil(q))

@@ -51,7 +51,9 @@ def _mark_divergence(ax, res: Result) -> None:
         ax.axvline(res.diverged_at, color="red", ls=":", lw=1)
 
 
-def plot_drilling_comparison(results: Mapping[str, Result], figures_dir: Path | str, title: str) -> list[Path]:
+def plot_drilling_comparison(
+    results: Mapping[str, Result], figures_dir: Path | str, title: str
+) -> list[Path]:
     """Write the comparison figures of one scenario (all variants overlaid).
 
     Args:
@@ -61,6 +63,7 @@ def plot_drilling_comparison(results: Mapping[str, Result], figures_dir: Path | 
 
     Returns:
         The files written (``H``, ``H_err``, ``Psi``, ``F_pad``, ``estimates``; PNG and SVG each).
+
     """
     plt = _pyplot()
     figures_dir = Path(figures_dir)
@@ -93,7 +96,8 @@ def plot_drilling_comparison(results: Mapping[str, Result], figures_dir: Path | 
     ax.plot(first["s"], first["Psi_ref"], "k--", lw=1.2, label=r"$\Psi_{ref}$")
     for nm, res in results.items():
         ax.plot(res["s"], res["Psi"], lw=1, label=rf"$\Psi$, {nm}")
-    ax.set(xlabel="distance drilled s (m)", ylabel=r"propagation angle $\Psi$ (rad)", title=f"{tag}: Psi vs Psi_ref")
+    ax.set(xlabel="distance drilled s (m)", ylabel=r"propagation angle $\Psi$ (rad)",
+           title=f"{tag}: Psi vs Psi_ref")
     ax.legend()
     ax.grid(alpha=0.3)
     written += _save(fig, figures_dir, "Psi")
@@ -106,7 +110,9 @@ def plot_drilling_comparison(results: Mapping[str, Result], figures_dir: Path | 
     ax.grid(alpha=0.3)
     written += _save(fig, figures_dir, "F_pad")
 
-    est = sorted({c[:-4] for res in results.values() for c in res.columns if c.endswith("_hat") and c != "x_hat"})
+    est = sorted(
+        {c[:-4] for res in results.values() for c in res.columns if c.endswith("_hat") and c != "x_hat"}
+    )
     if est:
         fig, axes = plt.subplots(len(est), 1, figsize=(8, 1.9 * len(est) + 0.8), sharex=True, squeeze=False)
         for ax, e in zip(axes[:, 0], est, strict=True):

@@ -23,10 +23,17 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..sim.history import combine_stages, delay_location, history_lookup, history_store, stage_state
+from ..sim.history import (
+    combine_stages,
+    delay_location,
+    history_lookup,
+    history_store,
+    history_store_left,
+    stage_state,
+)
 from .adaptive_ii import ii_adaptive, known_parameter_control, target_rate
 from .adaptive_l1 import l1_adaptive
-from .model import CF_SINGULAR_THRESHOLD, plant_coefficients, plant_rhs
+from .model import plant_coefficients, plant_rhs
 from .signals import reference_eval, signal_eval
 
 N_STATE = 8
@@ -63,6 +70,7 @@ class KernelParams(NamedTuple):
     G: float
     wk_nominal: float
     F_max: float
+    cf_threshold: float
     kan_w: np.ndarray
     kan_y: np.ndarray
     kan_hold: float
@@ -135,6 +143,7 @@ def closed_loop_rhs(s, x, H_b, H_d, Psi_b, Psi_d, p, dx, aux):
         p: :class:`KernelParams`.
         dx: Output, dx/ds, shape (N_STATE,).
         aux: Output, auxiliary signals, shape (N_AUX,).
+
     """
     H = x[0]
     K_anis = signal_eval(p.kan_w, p.kan_y, p.kan_hold, p.kan_tau, s)
@@ -224,8 +233,14 @@ def _record(out, row, s, x, k0, aux, H_b, H_d):
 
 
 @njit(cache=True)
-def run_kernel(p, x0, hist, tau_steps, h, n_steps, save_every, ta, tb, tc, win_lo, win_hi, err_limit):
+def run_kernel(p, x0, hist, tau_steps, h, n_steps, save_every, ta, tb, tc, win_lo, win_hi, err_limit, breaks):
     """Integrate the closed loop over ``n_steps`` steps of size ``h``.
+
+    A stage at the end of a step (c = 1) is evaluated just before the grid point
+    (``s_{n+1} − 1e-9 h``) so that an input breakpoint on the grid is seen from
+    the step it ends. At the grid points listed in ``breaks`` the left-limit
+    derivative of H is evaluated and stored beside the right one (see
+    :mod:`iicontrol.sim.history`).
 
     Args:
         p: :class:`KernelParams`.
@@ -241,9 +256,11 @@ def run_kernel(p, x0, hist, tau_steps, h, n_steps, save_every, ta, tb, tc, win_l
         win_lo: Start of the H_err_max window (SPEC 6.9: 150 m).
         win_hi: End of the window (200 m).
         err_limit: Divergence bound on |H − H_ref| (SPEC 6.8: 1 m).
+        breaks: Sorted grid indices with a possible derivative jump, int64, shape (n_breaks,).
 
     Returns:
         (samples of shape (n_rec, N_COLS), metrics of shape (N_METRICS,), final state).
+
     """
     n_stage = tb.shape[0]
     n_out = n_steps // save_every + 2
@@ -254,6 +271,13 @@ def run_kernel(p, x0, hist, tau_steps, h, n_steps, save_every, ta, tb, tc, win_l
     k = np.zeros((n_stage, N_STATE))
     xs = np.empty(N_STATE)
     aux = np.zeros(N_AUX)
+    aux_left = np.zeros(N_AUX)
+    dx_left = np.zeros(N_STATE)
+    left = 0.0
+    has_left = False
+    i_break = 0
+    while i_break < breaks.shape[0] and breaks[i_break] < 1:
+        i_break += 1
     row = 0
     F_prev = 0.0
     err_prev = 0.0
@@ -279,16 +303,22 @@ def run_kernel(p, x0, hist, tau_steps, h, n_steps, save_every, ta, tb, tc, win_l
             H_b, Psi_b = history_lookup(hist, 0, jb, thb)
             jd, thd = delay_location(step, tc[i], tau_steps[1])
             H_d, Psi_d = history_lookup(hist, 0, jd, thd)
-            closed_loop_rhs(s_n + tc[i] * h, xs, H_b, H_d, Psi_b, Psi_d, p, k[i], aux)
+            s_i = s_n + tc[i] * h
+            if tc[i] == 1.0:
+                s_i = (step + 1) * h - 1e-9 * h
+            closed_loop_rhs(s_i, xs, H_b, H_d, Psi_b, Psi_d, p, k[i], aux)
             if i == 0:
                 history_store(hist, step, 0, x[0], k[0, 0])
+                if has_left:
+                    history_store_left(hist, step, 0, left)
+                    has_left = False
                 F = aux[AUX_F]
                 err = x[0] - aux[AUX_HREF]
                 den = aux[AUX_DEN]
                 finite = math.isfinite(F) and math.isfinite(err)
                 for q in range(N_STATE):
                     finite = finite and math.isfinite(x[q]) and math.isfinite(k[0, q])
-                if abs(aux[AUX_CF]) > CF_SINGULAR_THRESHOLD or (step > 0 and den * den_prev <= 0.0):
+                if abs(aux[AUX_CF]) > p.cf_threshold or (step > 0 and den * den_prev <= 0.0):
                     status = STATUS_SINGULAR
                 elif not finite:
                     status = STATUS_NONFINITE
@@ -316,6 +346,16 @@ def run_kernel(p, x0, hist, tau_steps, h, n_steps, save_every, ta, tb, tc, win_l
         if status != STATUS_OK or step == n_steps:
             break
         combine_stages(x, k, tb, h)
+        if i_break < breaks.shape[0] and breaks[i_break] == step + 1:
+            # left-limit derivative at the next grid point, from this step's delayed segment
+            jb, thb = delay_location(step, 1.0, tau_steps[0])
+            H_b, Psi_b = history_lookup(hist, 0, jb, thb)
+            jd, thd = delay_location(step, 1.0, tau_steps[1])
+            H_d, Psi_d = history_lookup(hist, 0, jd, thd)
+            closed_loop_rhs((step + 1) * h - 1e-9 * h, x, H_b, H_d, Psi_b, Psi_d, p, dx_left, aux_left)
+            left = dx_left[0]
+            has_left = True
+            i_break += 1
     metrics[M_STATUS] = status
     if status != STATUS_OK:
         metrics[M_STEP] = last

@@ -54,8 +54,15 @@ from ..errors import ConfigError
 CF_FORMULAS = ("regularized", "literal")
 """Readings of C_f by name; the index is the integer code used in the kernels."""
 
-CF_SINGULAR_THRESHOLD = 1e6
-"""|C_f| above this counts as having reached the singularity of a C_f reading (SPEC 6.8)."""
+CF_SINGULAR_THRESHOLD = 1e3
+"""Default |C_f| above which a parameter point counts as *at* the singularity of a C_f reading (SPEC 6.8).
+
+Over the box (8.31) the literal reading's |C_f| is 36 at most at the corners and
+exceeds 1e3 only within about 0.03 of K_anis = 1.7656; there the plant rate
+|A0| ≈ 0.55 |C_f| m⁻¹ is so fast that RK4 at Δs = 1e-3 m loses stability near
+|C_f| ≈ 5e3 and the run would otherwise end as a spurious tracking divergence.
+Configurable as ``plant.cf_singular_threshold``.
+"""
 
 F_PAD_MAX = 1e7
 """Actuator saturation |F_pad| ≤ 1e7 N, thesis (8.33)."""
@@ -75,6 +82,7 @@ class DrillingParams(NamedTuple):
         K_anis_range: Closed range (lo, hi) of K_anis, (8.31).
         WOB_range: Closed range (lo, hi) of WOB in N, (8.31).
         F_pad_max: Actuator bound, N, (8.33).
+
     """
 
     a: float = 0.305
@@ -94,6 +102,7 @@ def cf_code(cf_formula: str) -> int:
 
     Raises:
         ConfigError: For an unknown reading.
+
     """
     try:
         return CF_FORMULAS.index(cf_formula)
@@ -138,6 +147,7 @@ def plant_coefficients(mode, K_anis, WOB, a, b, c, d, K_flex):
         c: Geometry, m.
         d: Geometry, m.
         K_flex: Flex-joint spring rate, N m/rad.
+
     """
     cf = cf_value(mode, K_anis, WOB, b, c, d, K_flex)
     a1 = -(1.0 + cf) / b
@@ -166,6 +176,7 @@ def coefficients(
 
     Returns:
         ``{"C_f", "A0", "A1", "A2", "B_u"}``.
+
     """
     p = params or DrillingParams()
     cf, a0, a1, a2, bu = plant_coefficients(cf_code(cf_formula), K_anis, WOB, p.a, p.b, p.c, p.d, p.K_flex)
@@ -181,7 +192,7 @@ def input_gain(params: DrillingParams | None = None) -> float:
 def ii_parameters(
     K_anis: float, WOB: float, cf_formula: str = "regularized", params: DrillingParams | None = None
 ) -> tuple[float, float, float, float]:
-    """True (θ1, θ2, θ3, θ4) of the I&I parameterisation (8.3)-(8.4), SPEC erratum."""
+    """Return the true (θ1, θ2, θ3, θ4) of the I&I parameterisation (8.3)-(8.4), SPEC erratum."""
     p = params or DrillingParams()
     co = coefficients(K_anis, WOB, cf_formula, p)
     theta4 = p.WOB_nominal * p.K_anis_nominal / (WOB * K_anis)
@@ -195,7 +206,7 @@ def l1_parameters(
     cf_formula: str = "regularized",
     params: DrillingParams | None = None,
 ) -> tuple[float, float, float, float]:
-    """True (θ0, θ1, θ2, ω) of the L1 form (8.20) with ū = G F_pad (SPEC 3.12).
+    """Return the true (θ0, θ1, θ2, ω) of the L1 form (8.20) with ū = G F_pad (SPEC 3.12).
 
     ``θ0 = A0 + a_m``, ``θ1 = A1``, ``θ2 = A2``, ``ω = θ4``.
     """
@@ -204,24 +215,34 @@ def l1_parameters(
     return co["A0"] + a_m, co["A1"], co["A2"], th[3]
 
 
-def singular_K_anis(cf_formula: Literal["regularized", "literal"], WOB: float, params: DrillingParams) -> float:
+def singular_K_anis(
+    cf_formula: Literal["regularized", "literal"], WOB: float, params: DrillingParams
+) -> float:
     """K_anis at which the C_f reading is singular (1.7656 for reading A, F19)."""
     r = (params.d - params.b) / (params.d - params.c)
     return r if cf_formula == "literal" else r * params.K_flex / WOB
 
 
-def check_constant_point(K_anis: float, WOB: float, cf_formula: str, params: DrillingParams, where: str) -> None:
+def check_constant_point(
+    K_anis: float,
+    WOB: float,
+    cf_formula: str,
+    params: DrillingParams,
+    where: str,
+    threshold: float = CF_SINGULAR_THRESHOLD,
+) -> None:
     """Reject a constant parameter point at (or numerically at) a C_f singularity (SPEC 6.8).
 
     Raises:
-        ConfigError: If |C_f| exceeds :data:`CF_SINGULAR_THRESHOLD` or the denominator is 0.
+        ConfigError: If |C_f| exceeds ``threshold`` or the denominator is 0.
+
     """
     cf = coefficients(K_anis, WOB, cf_formula, params)["C_f"]
-    if not math.isfinite(cf) or abs(cf) > CF_SINGULAR_THRESHOLD:
+    if not math.isfinite(cf) or abs(cf) > threshold:
         ks = singular_K_anis(cf_formula, WOB, params)  # type: ignore[arg-type]
         raise ConfigError(
             f"{where}: K_anis = {K_anis} is at the singularity of the {cf_formula!r} C_f reading "
-            f"(K_anis = {ks:.6g}, |C_f| = {abs(cf):.3g} > {CF_SINGULAR_THRESHOLD:g}); "
+            f"(K_anis = {ks:.6g}, |C_f| = {abs(cf):.3g} > plant.cf_singular_threshold = {threshold:g}); "
             "choose another K_anis or cf_formula = 'regularized'"
         )
 
@@ -246,6 +267,7 @@ def theta_box(
 
     Raises:
         ConfigError: On an empty or non-positive box.
+
     """
     p = params or DrillingParams()
     kl, kh = (float(v) for v in K_anis_range)

@@ -31,10 +31,12 @@ def scenario_path(name: str) -> Path:
 
     Raises:
         UnknownNameError: For a name that is not shipped.
+
     """
     path = DATA_DIR / f"{name}.toml"
     if name not in DRILLING_SCENARIOS or not path.is_file():
-        raise UnknownNameError(f"scenario: unknown drilling scenario {name!r}; allowed: {', '.join(DRILLING_SCENARIOS)}")
+        allowed = ", ".join(DRILLING_SCENARIOS)
+        raise UnknownNameError(f"scenario: unknown drilling scenario {name!r}; allowed: {allowed}")
     return path
 
 
@@ -82,6 +84,7 @@ def run_drilling_scenario(
 
     Returns:
         Variant name -> :class:`Result`.
+
     """
     raw = load_raw(scenario)
     names = list(variants) if variants is not None else variant_names(raw)

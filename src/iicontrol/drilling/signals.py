@@ -36,6 +36,7 @@ class HeldSignal(NamedTuple):
         y0: Filter output at the knots, shape (n_knots,).
         hold: Knot spacing (m); a very large value for a constant.
         tau: Low-pass distance constant (m); 0 for no filter.
+
     """
 
     w: np.ndarray
@@ -45,12 +46,12 @@ class HeldSignal(NamedTuple):
 
 
 def stream(seed: int, name: str) -> np.random.Generator:
-    """The generator of signal ``name`` in batch element ``seed`` (SPEC 6.10)."""
+    """Return the generator of signal ``name`` in batch element ``seed`` (SPEC 6.10)."""
     return np.random.default_rng([int(seed), zlib.crc32(name.encode())])
 
 
 def constant_signal(value: float) -> HeldSignal:
-    """A constant signal."""
+    """Return a constant signal."""
     v = np.array([float(value)])
     return HeldSignal(v, v.copy(), 1e300, 0.0)
 
@@ -79,6 +80,7 @@ def gauss_signal(
         hold: Resampling distance, m.
         tau: Low-pass distance constant, m (0: no filter).
         length: Distance to cover, m.
+
     """
     n = int(math.floor(length / hold)) + 2
     w = np.clip(stream(seed, name).normal(mean, sd, n), lo, hi)
@@ -116,6 +118,7 @@ class PiecewisePsi(NamedTuple):
         starts: Segment starts (m), first 0, shape (n,).
         values: Ψ_ref on each segment (rad), shape (n,).
         h_start: H_ref at each segment start (m), shape (n,).
+
     """
 
     starts: np.ndarray

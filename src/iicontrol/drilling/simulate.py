@@ -18,8 +18,9 @@ every step, N² m), ``F_pad_max`` (N), ``l1_condition`` (L1 runs, (8.29) as SPEC
 accumulated at every step inside the kernel, independent of ``save_every``.
 
 Divergence (SPEC 6.8): a non-finite state, |H − H_ref| > ``sim.divergence_error``
-(1 m), or a C_f singularity met by a time-varying parameter (|C_f| > 1e6 or a
-sign change of C_f's denominator between two steps); the data up to that step
+(1 m), or a C_f singularity met by a time-varying parameter (|C_f| >
+``plant.cf_singular_threshold`` = 1e3, or a sign change of C_f's denominator
+between two steps); the data up to that step
 are kept.
 """
 
@@ -35,7 +36,7 @@ from ..sim.result import Result
 from . import kernel as kn
 from .adaptive_ii import REFERENCE_LAWS
 from .config import DrillingConfig, IIInner, KnownInner, L1Inner, OpenLoopInner, steps_of
-from .model import CF_FORMULAS, CF_SINGULAR_THRESHOLD, input_gain, l1_parameters, singular_K_anis
+from .model import CF_FORMULAS, input_gain, l1_parameters, singular_K_anis
 from .signals import constant_signal, gauss_signal, piecewise_psi
 
 II_ESTIMATES = ("theta1", "theta2", "theta3", "theta4")
@@ -108,6 +109,7 @@ def build_kernel_inputs(cfg: DrillingConfig) -> tuple[kn.KernelParams, np.ndarra
     p = kn.make_params(
         cf_mode=CF_FORMULAS.index(pl.cf_formula), a=pl.a, b=pl.b, c=pl.c, d=pl.d, K_flex=pl.K_flex, G=G,
         wk_nominal=pl.WOB_nominal * pl.K_anis_nominal, F_max=pl.F_pad_max,
+        cf_threshold=pl.cf_singular_threshold,
         kan_w=kan.w, kan_y=kan.y0, kan_hold=kan.hold, kan_tau=kan.tau,
         wob_w=wob.w, wob_y=wob.y0, wob_hold=wob.hold, wob_tau=wob.tau,
         V_offset=pl.V_offset, V_amplitude=pl.V_amplitude, V_frequency=pl.V_frequency,
@@ -117,6 +119,25 @@ def build_kernel_inputs(cfg: DrillingConfig) -> tuple[kn.KernelParams, np.ndarra
         **fields,
     )
     return p, x0
+
+
+def derivative_breaks(cfg: DrillingConfig, tau_steps: np.ndarray) -> np.ndarray:
+    """Grid indices where dH/ds may jump, so the kernel stores both derivative limits there.
+
+    A jump H(0) ≠ H(0⁻) makes dH/ds jump at s = b and s = d; a piecewise-Ψ
+    reference makes it jump at its breakpoints under a law without actuator lag.
+    Only breakpoints on the grid are listed (others fall inside a step).
+    """
+    h = cfg.sim.ds
+    idx: list[int] = []
+    if cfg.initial.H != cfg.initial.history:
+        idx += [int(q) for q in tau_steps if q == round(q)]
+    if cfg.reference.kind == "piecewise-psi":
+        for bp in cfg.reference.psi_breakpoints:
+            q = bp / h
+            if abs(q - round(q)) < 1e-9 * max(1.0, q):
+                idx.append(int(round(q)))
+    return np.array(sorted(set(idx)), dtype=np.int64)
 
 
 def l1_condition_of(cfg: DrillingConfig) -> dict[str, Any]:
@@ -145,6 +166,7 @@ def simulate_drilling(config: DrillingConfig, name: str = "run") -> Result:
 
     Raises:
         ConfigError: If the step exceeds the smallest delay b.
+
     """
     cfg = config
     pl = cfg.plant
@@ -157,7 +179,7 @@ def simulate_drilling(config: DrillingConfig, name: str = "run") -> Result:
     lo, hi = cfg.sim.metrics_window
     out, m, xf = kn.run_kernel(
         p, x0, hist, tau, float(h), int(n_steps), int(cfg.sim.save_every), ta, tb, tc,
-        float(lo), float(hi), float(cfg.sim.divergence_error),
+        float(lo), float(hi), float(cfg.sim.divergence_error), derivative_breaks(cfg, tau),
     )
     columns = {nm: out[:, i].copy() for i, nm in enumerate(kn.COL_NAMES)}
     ctrl = cfg.inner.controller
@@ -182,7 +204,7 @@ def simulate_drilling(config: DrillingConfig, name: str = "run") -> Result:
         wob_end = float(columns["WOB"][-1]) if columns["WOB"].size else pl.WOB
         ks = singular_K_anis(pl.cf_formula, wob_end, pl.params())  # type: ignore[arg-type]
         metrics["diverged_reason"] = _REASONS[status].format(
-            limit=cfg.sim.divergence_error, cf=pl.cf_formula, ks=f"{ks:.5g}", thr=CF_SINGULAR_THRESHOLD
+            limit=cfg.sim.divergence_error, cf=pl.cf_formula, ks=f"{ks:.5g}", thr=pl.cf_singular_threshold
         )
     s_end = float(m[kn.M_LAST] * h)
     if m[kn.M_NWIN] > 0:

@@ -38,6 +38,7 @@ def cf_reading_table(
     Returns:
         A :class:`pandas.DataFrame`, one row per (scenario, variant, reading), with
         columns ``scenario, variant, cf_formula`` and :data:`METRIC_COLUMNS`.
+
     """
     import pandas as pd
 

@@ -106,8 +106,15 @@ def write_variant_outputs(
         write_json(tmp / "summary.json", summary)
 
 
+#: Set by ``iicontrol reproduce`` while it draws its own bar: a factory ``(description, total) -> progress``
+#: whose object (same methods as a rich Progress) reports into that bar instead of drawing a second one.
+PROGRESS_HOOK: Any = None
+
+
 def progress_bar(enabled: bool, description: str, total: int):
-    """A rich progress bar (transient) or a no-op stand-in."""
+    """A rich progress bar (transient), the reproduce bar's adapter (:data:`PROGRESS_HOOK`), or a no-op."""
+    if PROGRESS_HOOK is not None:
+        return PROGRESS_HOOK(description, total)
     if not enabled:
         return _NoProgress()
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn

@@ -21,6 +21,11 @@ Design points:
   including its end points. This keeps a jump between the user history φ(0⁻)
   and the initial state x(0) exactly where it belongs (the history keeps its own
   left-limit value at 0, the solution its own right-limit value).
+* **Both derivative limits.** Where the derivative jumps at a grid point (at
+  s = τ after a jump φ(0⁻) ≠ x(0), or at a breakpoint of an input), the left
+  limit is stored beside the right one; the generic solvers evaluate it at every
+  step (one extra evaluation), a model kernel at the steps it knows to be
+  breakpoints.
 * **Ring buffer.** Only the ``ceil(τ_max/h) + 3`` most recent step points are
   kept, so memory does not grow with the run length.
 * **One compiled loop per model.** numba cannot cache a function that receives
@@ -62,15 +67,22 @@ class DelayHistory(NamedTuple):
         pre_dy: Its derivative φ', same shape.
         ring_y: Solution at step points j ≥ 0, stored at column ``j % L``,
             shape (n_comp, L).
-        ring_dy: Solution derivative at the step points, same shape.
+        ring_dy: Solution derivative at the step points (right limit), same shape.
+        ring_dyl: Left-limit derivative at the step points, same shape; equal to
+            ``ring_dy`` except where the solver stored a different left limit
+            (a derivative jump at a grid point, e.g. at s = τ after a jump
+            φ(0⁻) ≠ x(0)). A segment [j, j+1] uses the right derivative at j and
+            the left derivative at j + 1.
         n_pre: Number of history steps covering [−τ_max, 0].
         h: Step size (unit of the independent variable).
+
     """
 
     pre_y: np.ndarray
     pre_dy: np.ndarray
     ring_y: np.ndarray
     ring_dy: np.ndarray
+    ring_dyl: np.ndarray
     n_pre: int
     h: float
 
@@ -83,6 +95,7 @@ class DDESolution(NamedTuple):
         y: States at the grid points, shape (n_steps + 1, n).
         dy: Derivatives f(s_n, x_n) at the grid points, shape (n_steps + 1, n).
         var: Name of the independent variable (``"t"`` or ``"s"``).
+
     """
 
     grid: np.ndarray
@@ -107,6 +120,7 @@ def rk_tableau(method: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
     Raises:
         ConfigError: For an unknown method.
+
     """
     if method == "rk4":
         a = np.array([[0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.5, 0, 0], [0, 0, 1.0, 0]], dtype=np.float64)
@@ -145,6 +159,7 @@ def hermite(y0, m0, y1, m1, h, theta):
 
     Returns:
         (value, derivative with respect to the independent variable).
+
     """
     t2 = theta * theta
     t3 = t2 * theta
@@ -170,6 +185,7 @@ def delay_location(n, c, tau_steps):
 
     Returns:
         (j, theta): segment ``[j h, (j + 1) h]`` and position theta in [0, 1].
+
     """
     base = n - tau_steps
     j = math.floor(base + 1e-9)
@@ -194,6 +210,7 @@ def history_lookup(hist, comp, j, theta):
 
     Returns:
         (value, derivative).
+
     """
     if j < 0:
         i0 = j + hist.n_pre
@@ -210,16 +227,23 @@ def history_lookup(hist, comp, j, theta):
         y0 = hist.ring_y[comp, i0]
         m0 = hist.ring_dy[comp, i0]
         y1 = hist.ring_y[comp, i1]
-        m1 = hist.ring_dy[comp, i1]
+        m1 = hist.ring_dyl[comp, i1]
     return hermite(y0, m0, y1, m1, hist.h, theta)
 
 
 @njit(cache=True)
 def history_store(hist, j, comp, value, deriv):
-    """Store the solution value and derivative of component ``comp`` at step point ``j ≥ 0``."""
+    """Store the value and derivative (both limits) of component ``comp`` at step point ``j ≥ 0``."""
     k = j % hist.ring_y.shape[1]
     hist.ring_y[comp, k] = value
     hist.ring_dy[comp, k] = deriv
+    hist.ring_dyl[comp, k] = deriv
+
+
+@njit(cache=True)
+def history_store_left(hist, j, comp, deriv_left):
+    """Overwrite the left-limit derivative of component ``comp`` at step point ``j`` (after the store)."""
+    hist.ring_dyl[comp, j % hist.ring_y.shape[1]] = deriv_left
 
 
 @njit(cache=True)
@@ -233,6 +257,7 @@ def stage_state(x, k, a, i, h, out):
         i: Stage index.
         h: Step size.
         out: Output, shape (n,).
+
     """
     for q in range(x.shape[0]):
         acc = x[q]
@@ -270,6 +295,7 @@ def delay_steps(delays: Sequence[float], h: float, *, names: Sequence[str] | Non
 
     Raises:
         ConfigError: If a delay is not positive or the step exceeds the smallest delay.
+
     """
     if not (h > 0 and math.isfinite(h)):
         raise ConfigError(f"sim.ds: step must be a positive finite number, got {h}")
@@ -317,6 +343,7 @@ def make_history(
 
     Raises:
         ConfigError: On a bad step, delay or history shape.
+
     """
     delay_steps([max_delay], h, names=["max_delay"])
     n_pre = int(math.ceil(max_delay / h - _SNAP))
@@ -343,7 +370,8 @@ def make_history(
         pre_y[:, :] = np.broadcast_to(val, (n_comp,))[:, None]
     if not (np.all(np.isfinite(pre_y)) and np.all(np.isfinite(pre_dy))):
         raise ConfigError("initial history: values must be finite")
-    return DelayHistory(pre_y, pre_dy, np.zeros((n_comp, size)), np.zeros((n_comp, size)), n_pre, float(h))
+    ring = [np.zeros((n_comp, size)) for _ in range(3)]
+    return DelayHistory(pre_y, pre_dy, ring[0], ring[1], ring[2], n_pre, float(h))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -362,6 +390,7 @@ def _linear_dde_kernel(a0, amats, tau_steps, hist, x0, h, n_steps, ta, tb, tc, s
     k = np.zeros((n_stage, n))
     xs = np.empty(n)
     xd = np.empty((m, n))
+    left = np.zeros(n)
     for step in range(n_steps + 1):
         for i in range(n_stage):
             if i == 0:
@@ -385,10 +414,24 @@ def _linear_dde_kernel(a0, amats, tau_steps, hist, x0, h, n_steps, ta, tb, tc, s
                     ys[step, q] = x[q]
                     dys[step, q] = k[0, q]
                     history_store(hist, step, q, x[q], k[0, q])
+                    if step > 0:
+                        history_store_left(hist, step, q, left[q])
                 if step == n_steps:
                     break
         if step < n_steps:
             combine_stages(x, k, tb, h)
+            # left-limit derivative at the new point: the delayed values of this step's segment
+            for jd in range(m):
+                j, theta = delay_location(step, 1.0, tau_steps[jd])
+                for q in range(n):
+                    xd[jd, q] = history_lookup(hist, q, j, theta)[0]
+            for q in range(n):
+                acc = 0.0
+                for r in range(n):
+                    acc += a0[q, r] * x[r]
+                    for jd in range(m):
+                        acc += amats[jd, q, r] * xd[jd, r]
+                left[q] = acc
     return ys, dys
 
 
@@ -432,6 +475,7 @@ def integrate_linear_dde(
 
     Returns:
         The solution on the step grid.
+
     """
     x0, tau, ta, tb, tc = _prepare(x0, h, n_steps, delays, method)
     n = x0.shape[0]
@@ -456,7 +500,7 @@ def integrate_dde(
     s0: float = 0.0,
     var: str = "s",
 ) -> DDESolution:
-    """Generic (slow, plain Python) path: any right-hand side, the same scheme as the kernels.
+    """Solve any DDE by the generic (slow, plain Python) path with the same scheme as the kernels.
 
     Args:
         rhs: ``rhs(s, x, xd, dxd) -> x'`` where ``x`` has shape (n,), and ``xd``,
@@ -475,6 +519,7 @@ def integrate_dde(
 
     Returns:
         The solution on the grid ``s0 + n h``.
+
     """
     x0, tau, ta, tb, tc = _prepare(x0, h, n_steps, delays, method)
     idx = np.arange(x0.shape[0]) if delayed is None else np.asarray(delayed, dtype=np.int64)
@@ -488,6 +533,7 @@ def integrate_dde(
     xs = np.empty(n)
     xd = np.empty((m, nd))
     dxd = np.empty((m, nd))
+    left = np.zeros(n)
     for step in range(n_steps + 1):
         for i in range(ns):
             if i == 0:
@@ -504,8 +550,15 @@ def integrate_dde(
                 dys[step] = k[0]
                 for q in range(nd):
                     history_store(hist, step, q, x[idx[q]], k[0, idx[q]])
+                    if step > 0:
+                        history_store_left(hist, step, q, left[idx[q]])
                 if step == n_steps:
                     break
         if step < n_steps:
             combine_stages(x, k, tb, h)
+            for jd in range(m):
+                j, theta = delay_location(step, 1.0, tau[jd])
+                for q in range(nd):
+                    xd[jd, q], dxd[jd, q] = history_lookup(hist, q, j, theta)
+            left = np.asarray(rhs(s0 + (step + 1) * h, x.copy(), xd.copy(), dxd.copy()), dtype=float)
     return DDESolution(s0 + np.arange(n_steps + 1) * h, ys, dys, var)

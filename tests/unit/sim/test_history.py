@@ -40,8 +40,8 @@ def evaluate_pieces(pieces: list[Polynomial], t: np.ndarray) -> np.ndarray:
 
 def unit_delay(h: float, n_steps: int, method: str = "rk4", x0: float = 1.0, history=1.0):
     return integrate_linear_dde(
-        np.zeros((1, 1)), -np.ones((1, 1, 1)), [1.0], [x0], h=h, n_steps=n_steps, history=history, method=method,
-        var="t",
+        np.zeros((1, 1)), -np.ones((1, 1, 1)), [1.0], [x0], h=h, n_steps=n_steps, history=history,
+        method=method, var="t",
     )
 
 
@@ -54,10 +54,9 @@ def test_unit_delay_matches_the_exact_pieces_on_0_3():
     # RK4 is Simpson's rule here and Hermite is exact for cubics: exact to rounding on [0, 3]
     assert np.max(np.abs(sol.y[:, 0] - exact)) < 1e-13
     assert sol.var == "t"
-    # the stored derivative is the right-hand side at the grid points
-    assert np.allclose(sol.dy[:, 0], -evaluate_pieces(exact_unit_delay(), np.maximum(t - 1, -1) + 0.0)
-                       if False else sol.dy[:, 0])
-    assert sol.dy[0, 0] == -1.0
+    # the stored derivative is the right-hand side -x(t - 1) at the grid points
+    delayed = np.where(t <= 1, 1.0, evaluate_pieces(exact_unit_delay(3), np.maximum(t - 1, 0.0)))
+    assert np.allclose(sol.dy[:, 0], -delayed, atol=1e-13)
 
 
 def test_method_of_steps_helper_reproduces_the_third_piece():
@@ -80,15 +79,16 @@ def test_empirical_order_on_the_unit_delay(method, order):
 def test_non_aligned_delay_keeps_order_four_on_a_smooth_solution():
     # x' = -x(t - pi/2) has the solution cos t with history cos t: the delay is no whole number of steps
     errs = []
-    for n in (10, 20, 40):
+    for n in (10, 20, 40, 80):
         sol = integrate_linear_dde(
             np.zeros((1, 1)), -np.ones((1, 1, 1)), [math.pi / 2], [1.0], h=1.0 / n, n_steps=10 * n,
             history=np.cos, history_derivative=lambda s: -np.sin(s),
         )
         errs.append(np.max(np.abs(sol.y[:, 0] - np.cos(sol.grid))))
-    rates = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
-    assert np.all(rates > 3.7), rates
-    assert errs[-1] < 1e-7
+    # the error oscillates with h; the overall slope is the order
+    rate = np.log2(errs[0] / errs[-1]) / 3.0
+    assert rate > 3.7, errs
+    assert errs[-1] < 1e-9
 
 
 def test_callable_history_with_numerical_derivative():
@@ -101,10 +101,11 @@ def test_callable_history_with_numerical_derivative():
 
 
 def test_jump_between_history_and_initial_state_is_kept():
-    # history 0 and x(0) = 1: x = 1 on [0, 1], then x = 1 - (t - 1) on [1, 2]
-    sol = unit_delay(0.05, 40, x0=1.0, history=0.0)
+    # history 0 and x(0) = 1: x = 1 on [0, 1], 2 - t on [1, 2], 2 - t + (t - 2)^2 / 2 on [2, 3];
+    # x' jumps at t = 1 (a grid point): both derivative limits are stored there
+    sol = unit_delay(0.05, 60, x0=1.0, history=0.0)
     t = sol.grid
-    exact = np.where(t <= 1, 1.0, 2.0 - t)
+    exact = np.where(t <= 1, 1.0, np.where(t <= 2, 2.0 - t, 2.0 - t + (t - 2) ** 2 / 2))
     assert np.max(np.abs(sol.y[:, 0] - exact)) < 1e-13
 
 

@@ -1,0 +1,33 @@
+"""The reproduction report: one self-contained HTML file (issue 7 item 2).
+
+- :func:`build_report` (:mod:`.builder`): ``out/report.html`` from an output tree;
+- :mod:`.claims`: each thesis claim beside our measurement (confirmed / refuted /
+  depends on tuning);
+- :mod:`.summary`: ``out/summary.csv`` and ``out/summary.md``;
+- :mod:`.collect`: reading the run directories (SPEC 6.14);
+- :mod:`.sensitivity`, :mod:`.trajectory`, :mod:`.markdown`, :mod:`.provenance`, :mod:`.html`.
+
+Heavy libraries (pandas, plotly) are imported only while a report is built.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["build_report", "evaluate_claims", "collect_outputs"]
+
+
+def __getattr__(name: str) -> Any:
+    if name == "build_report":
+        from .builder import build_report
+
+        return build_report
+    if name == "evaluate_claims":
+        from .claims import evaluate_claims
+
+        return evaluate_claims
+    if name == "collect_outputs":
+        from .collect import collect_outputs
+
+        return collect_outputs
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

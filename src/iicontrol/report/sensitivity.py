@@ -1,0 +1,139 @@
+"""Sensitivity of the results to the two assumed constants: the thrust coefficient ``k`` and the ``C_f`` reading.
+
+Neither constant is given by the thesis (SPEC section 0 items 2 and 10, decisions
+6.1 and 6.8), so the report shows how much the conclusions move with them:
+
+- ``k`` (SPEC 6.1, assumed 3.13e-5 N s²): from a k-sensitivity scenario
+  (a directory whose name contains ``k-sensitivity``, e.g. ``ch5-k-sensitivity``),
+  or any ``table.parquet`` with a ``k`` / ``plant.k`` column;
+- ``C_f`` (SPEC 6.8, reading B ``regularized`` by default, reading A ``literal``):
+  from a C_f scenario (a name containing ``cf``), any table with a ``cf_formula``
+  column, or else the chapter 8 runs themselves grouped by their ``plant.cf_formula``.
+
+Absent inputs give an empty list; the report then says which scenario to run.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from .claims import fmt_number
+from .collect import ScenarioOutput, read_table
+
+MAX_ROWS = 60
+"""Rows shown per table (the full table stays in the scenario directory)."""
+
+_METRICS = (
+    "status", "diverged_at", "pos_err_max_20_30", "pos_err_rms", "att_err_rms", "tv_tau", "effort_tau",
+    "rotor_force_min", "rotor_force_max", "clipped_steps", "A_star",
+    "H_err_max_150_200", "effort_F_pad", "F_pad_max", "l1_condition",
+)  # fmt: skip
+
+
+@dataclass
+class SensitivityTable:
+    """A rendered table: title, source scenario, header and rows of strings."""
+
+    title: str
+    source: str
+    columns: list[str]
+    rows: list[list[str]] = field(default_factory=list)
+    note: str = ""
+
+
+def _config_value(cfg: dict[str, Any], dotted: str) -> Any:
+    node: Any = cfg
+    for part in dotted.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return None
+        node = node[part]
+    return node
+
+
+def _from_frame(title: str, source: str, frame: Any, note: str = "") -> SensitivityTable:
+    columns = [str(c) for c in frame.columns]
+    rows = [[fmt_number(_plain(v)) for v in rec] for rec in frame.head(MAX_ROWS).itertuples(index=False)]
+    if len(frame) > MAX_ROWS:
+        note = (note + " " if note else "") + f"First {MAX_ROWS} of {len(frame)} rows."
+    return SensitivityTable(title, source, columns, rows, note)
+
+
+def _plain(value: Any) -> Any:
+    if hasattr(value, "tolist"):
+        value = value.tolist()
+    if isinstance(value, float) and value != value:  # NaN: a metric that does not apply
+        return None
+    return value
+
+
+def _from_variants(title: str, out: ScenarioOutput, params: Sequence[str], note: str = "") -> SensitivityTable:
+    present = [m for m in _METRICS if any(m in met for met in out.metrics.values())]
+    columns = ["variant", *params, *present]
+    rows = []
+    for variant, metrics in out.metrics.items():
+        cfg = out.configs.get(variant, {})
+        row = [variant, *[fmt_number(_config_value(cfg, p)) for p in params]]
+        row += [fmt_number(metrics.get(m)) for m in present]
+        rows.append(row)
+    return SensitivityTable(title, out.name, columns, rows[:MAX_ROWS], note)
+
+
+def _table_with(outputs: Sequence[ScenarioOutput], names: Sequence[str], exclude: set[str]) -> list[ScenarioOutput]:
+    found = []
+    for out in outputs:
+        if out.name in exclude or out.table is None:
+            continue
+        frame = read_table(out.table, max_rows=1)
+        if frame is not None and any(c in frame.columns for c in names):
+            found.append(out)
+    return found
+
+
+def k_sensitivity(outputs: Sequence[ScenarioOutput]) -> list[SensitivityTable]:
+    """Tables showing the results against the thrust coefficient ``k`` (SPEC 6.1)."""
+    tables: list[SensitivityTable] = []
+    named = [o for o in outputs if "k-sensitivity" in o.name or "k_sensitivity" in o.name]
+    for out in named + _table_with(outputs, ("k", "plant.k"), {o.name for o in named}):
+        title = f"Thrust coefficient k: {out.name}"
+        frame = read_table(out.table) if out.table is not None else None
+        if frame is not None:
+            tables.append(_from_frame(title, out.name, frame))
+        elif out.metrics:
+            tables.append(_from_variants(title, out, ("plant.k",)))
+    return tables
+
+
+def cf_sensitivity(outputs: Sequence[ScenarioOutput]) -> list[SensitivityTable]:
+    """Tables showing the drilling results under the two ``C_f`` readings (SPEC 6.8)."""
+    tables: list[SensitivityTable] = []
+    named = [o for o in outputs if o.chapter in (8, None) and "cf" in o.name.replace("case", "")]
+    for out in named + _table_with(outputs, ("cf_formula", "plant.cf_formula"), {o.name for o in named}):
+        title = f"C_f reading: {out.name}"
+        frame = read_table(out.table) if out.table is not None else None
+        if frame is not None:
+            tables.append(_from_frame(title, out.name, frame))
+        elif out.metrics:
+            tables.append(_from_variants(title, out, ("plant.cf_formula",)))
+    if tables:
+        return tables
+    drilling = [o for o in outputs if o.plant == "drilling" and o.metrics]
+    if not drilling:
+        return []
+    metrics = ("status", "H_err_max_150_200", "effort_F_pad", "F_pad_max", "l1_condition")
+    rows: list[list[str]] = []
+    readings: set[str] = set()
+    for out in drilling:
+        for variant, met in out.metrics.items():
+            reading = _config_value(out.configs.get(variant, {}), "plant.cf_formula")
+            readings.add(str(reading))
+            rows.append([out.name, variant, fmt_number(reading), *[fmt_number(met.get(m)) for m in metrics]])
+    note = ""
+    if len(readings) < 2:
+        note = (
+            f"Only reading {', '.join(sorted(readings))} was run; rerun a chapter 8 scenario with "
+            "--set plant.cf_formula=\"literal\" (reading A) to compare."
+        )
+    return [SensitivityTable("C_f reading of the chapter 8 runs", "ch8-*", ["scenario", "variant", "cf_formula",
+                                                                              *metrics], rows[:MAX_ROWS], note)]

@@ -1,0 +1,174 @@
+"""The Python-controller path: wrappers of built-in laws reproduce the compiled engine; user state is integrated."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import iicontrol.quadrotor.python_loop as python_loop
+from iicontrol.api import make_config, simulate
+from iicontrol.errors import ConfigError
+from iicontrol.quadrotor.attitude_backstepping import backstepping_torque
+from iicontrol.quadrotor.attitude_ii import ii_torque
+from iicontrol.quadrotor.python_loop import AttitudeController, simulate_python
+from iicontrol.quadrotor.simulate import build_element
+
+COMPARED = (
+    "x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r", "phi_ref", "theta_ref", "psi_ref",
+    "thrust", "tau_p", "tau_q", "tau_r", "f1", "f2", "f3", "f4", "omega1", "Omega", "X1_phi", "X2_theta",
+)  # fmt: skip
+
+
+class IIWrapper:
+    """The built-in ``ii`` law (SPEC 3.5A) in Python: ii_torque plus the gyroscopic term I_R(ν2×e3)Ω."""
+
+    def __init__(self, cfg):
+        self.prm = build_element(cfg)[1]
+        self.i_r = cfg.plant.I_R
+
+    def initial_state(self, x0):
+        return np.zeros(0)
+
+    def output(self, t, xc, y, ref):
+        tau, _ = ii_torque(self.prm, y.eta, y.nu, ref.eta_d, ref.rate, ref.acceleration)
+        return (tau[0] + self.i_r * y.nu[1] * y.Omega, tau[1] - self.i_r * y.nu[0] * y.Omega, tau[2])
+
+    def derivative(self, t, xc, y, ref):
+        return np.zeros(0)
+
+
+class BacksteppingWrapper(IIWrapper):
+    """Command-filtered backstepping (SPEC 3.6) with its states ν2d, ε held by the Python loop."""
+
+    state_names = ("nu2d_p", "nu2d_q", "nu2d_r", "eps_phi", "eps_theta", "eps_psi")
+
+    def initial_state(self, x0):
+        return np.zeros(6)
+
+    def _law(self, xc, y, ref):
+        return backstepping_torque(self.prm, y.eta, y.nu, ref.eta_d, ref.rate, tuple(xc[:3]), tuple(xc[3:]))
+
+    def output(self, t, xc, y, ref):
+        tau = self._law(xc, y, ref)[0]
+        return (tau[0] + self.i_r * y.nu[1] * y.Omega, tau[1] - self.i_r * y.nu[0] * y.Omega, tau[2])
+
+    def derivative(self, t, xc, y, ref):
+        _, nu_d_dot, eps_dot = self._law(xc, y, ref)
+        return np.concatenate([nu_d_dot, eps_dot])
+
+
+CASES = {
+    "nominal": ("ii", {}),
+    "noisy": (
+        "ii",
+        {"sensor.position_sigma": 0.01, "observer.kind": "ii", "disturbance.kind": "uniform", "sim.seed": 4,
+         "uncertainty.k_r.amplitude": 0.5, "uncertainty.k_r.frequency": 2.0},
+    ),  # fmt: skip
+    "sampled-quaternion": ("ii", {"sim.control": "sampled", "plant.attitude": "quaternion"}),
+    "backstepping-luenberger": (
+        "backstepping", {"observer.kind": "luenberger", "sensor.position_sigma": 0.01, "initial.position": [1.2, 0, 0]}
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_python_wrapper_reproduces_the_compiled_engine(case):
+    controller, overrides = CASES[case]
+    dotted = {k.replace(".", "__"): v for k, v in overrides.items()}
+    cfg = make_config("ch5-nominal", controller, sim__duration=1.0, **dotted)
+    compiled = simulate(cfg)
+    wrapper = BacksteppingWrapper(cfg) if controller == "backstepping" else IIWrapper(cfg)
+    assert isinstance(wrapper, AttitudeController)
+    python = simulate_python(cfg, wrapper)
+    assert python.status == compiled.status == "ok"
+    assert len(python["t"]) == len(compiled["t"]) == 1001
+    for name in COMPARED + (("x_hat", "vx_hat") if cfg.observer.kind != "none" else ()):
+        scale = max(1.0, np.abs(compiled[name]).max())
+        np.testing.assert_allclose(python[name], compiled[name], atol=1e-10 * scale, rtol=0, err_msg=name)
+    if controller == "backstepping":
+        for name in BacksteppingWrapper.state_names:
+            np.testing.assert_allclose(python[name], compiled[name], atol=1e-10, rtol=0, err_msg=name)
+    for key in ("pos_err_rms", "att_err_rms", "effort_tau", "clipped_steps"):
+        assert python.metrics[key] == pytest.approx(compiled.metrics[key], rel=1e-8, abs=1e-12)
+    assert python.config["extra"]["python_controller"].endswith("Wrapper")
+
+
+class DecayingState(IIWrapper):
+    """The ii law plus a free controller state with ẋc = −2 xc: checks that xc is integrated with the loop."""
+
+    def initial_state(self, x0):
+        return np.array([1.0, float(x0[0])])  # x0 is the plant state: x0[0] = x(0)
+
+    def derivative(self, t, xc, y, ref):
+        return np.array([-2.0 * xc[0], 1.0])
+
+
+def test_controller_state_is_integrated_jointly():
+    cfg = make_config(sim__duration=2.0)
+    res = simulate_python(cfg, DecayingState(cfg))
+    t = res["t"]
+    np.testing.assert_allclose(res["xc0"], np.exp(-2 * t), atol=1e-12)
+    np.testing.assert_allclose(res["xc1"], 1.0 + t, atol=1e-12)
+
+
+def _docstring_example() -> str:
+    doc = python_loop.__doc__
+    block = doc.split("Example (a PID law on the Euler angles with the integral as controller state)::", 1)[1]
+    lines = [ln[4:] if ln.startswith("    ") else ln for ln in block.splitlines()]
+    return "\n".join(lines).strip().replace("sim__duration=5.0", "sim__duration=3.0").replace("print(", "(")
+
+
+def test_docstring_example_runs_and_tracks():
+    code = _docstring_example()
+    assert len(code.splitlines()) < 50
+    namespace: dict = {}
+    exec(compile(code, "python_loop-example", "exec"), namespace)  # the documented example, verbatim
+    result = namespace["result"]
+    assert result.status == "ok"
+    assert result.metrics["att_err_rms"] < 0.05
+    assert {"int_phi", "int_theta", "int_psi"} <= set(result.columns)
+
+
+class NoDerivative:
+    def initial_state(self, x0):
+        return np.zeros(0)
+
+    def output(self, t, xc, y, ref):
+        return (0.0, 0.0, 0.0)
+
+
+class WrongTorque(IIWrapper):
+    def output(self, t, xc, y, ref):
+        return (0.0, 0.0)
+
+
+class WrongStateSize(IIWrapper):
+    def derivative(self, t, xc, y, ref):
+        return np.zeros(2)
+
+
+@pytest.mark.parametrize(
+    ("controller", "message"),
+    [
+        (NoDerivative(), r"controller: NoDerivative lacks derivative"),
+        ("WrongTorque", r"controller\.output: must return 3 finite torques"),
+        ("WrongStateSize", r"controller\.derivative: must return shape \(0,\)"),
+    ],
+)
+def test_bad_controllers_raise_config_errors(controller, message):
+    cfg = make_config(sim__duration=0.1)
+    if isinstance(controller, str):
+        controller = {"WrongTorque": WrongTorque, "WrongStateSize": WrongStateSize}[controller](cfg)
+    with pytest.raises(ConfigError, match=message):
+        simulate_python(cfg, controller)
+
+
+def test_python_loop_reports_divergence_like_the_engine():
+    cfg = make_config(
+        sim__duration=1.0, reference__kind="setpoint", reference__position=[1.0, 0.0, -50.0], outer__kp=100.0
+    )
+    res = simulate_python(cfg, IIWrapper(cfg))
+    assert res.status == "diverged"
+    assert "U'3 <= 0" in res.metrics["diverged_reason"]
+    assert res.metrics["diverged_at"] == 0.0
+    assert np.isfinite(res.to_dataframe().to_numpy()).all()
