@@ -147,6 +147,12 @@ def main(argv: list[str] | None = None) -> int:
     except click.ClickException as exc:
         exc.show()
         return 2 if isinstance(exc, click.UsageError) else exc.exit_code
+    except typer.TyperException as exc:  # typer >= 0.2x raises its own (vendored) click exceptions
+        if hasattr(exc, "show"):
+            exc.show()
+        else:
+            print(f"error: {exc}", file=sys.stderr)
+        return int(getattr(exc, "exit_code", 2))
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

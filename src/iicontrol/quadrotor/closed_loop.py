@@ -130,10 +130,23 @@ def _noise3(seed, key, sigma, k, a0, a1, a2):
 
 @njit(cache=True)
 def attitude_of(x, opt):
-    """Euler angles (φ, θ, ψ) from the plant block (Euler or quaternion model)."""
+    """Euler angles (φ, θ, ψ) from the plant block (Euler or quaternion model).
+
+    A quaternion's ZYX angles lie in (−π, π]. φ and ψ are shifted by a multiple of 2π to lie
+    within π of the differentiator's X1 (which follows η2d continuously), so that they do not jump
+    at ±π and agree with the Euler model (SPEC 6.3); otherwise a yaw reference near ±π makes the
+    controller see a 2π error and turn the vehicle round.
+    """
     if opt[L.OPT_ATT_MODEL] == 1:
-        return euler_from_quaternion(x[L.ATT], x[L.ATT + 1], x[L.ATT + 2], x[L.ATT + 3])
+        phi, theta, psi = euler_from_quaternion(x[L.ATT], x[L.ATT + 1], x[L.ATT + 2], x[L.ATT + 3])
+        return _unwrap_near(phi, x[L.TD]), theta, _unwrap_near(psi, x[L.TD + 2])
     return x[L.ATT], x[L.ATT + 1], x[L.ATT + 2]
+
+
+@njit(cache=True)
+def _unwrap_near(angle, centre):
+    """``angle + 2πk`` with the integer k that puts it within π of ``centre``."""
+    return angle - 2.0 * math.pi * math.floor((angle - centre) / (2.0 * math.pi) + 0.5)
 
 
 @njit(cache=True)

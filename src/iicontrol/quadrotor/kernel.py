@@ -47,12 +47,13 @@ def initialise(x, prm, opt, knots, table, half_dt, ptrue, scratch, log):
             x[L.OBS + 3 + a] = 0.0
     hold[4] = 0.0
     closed_loop_rhs(0.0, 0.0, x, prm, opt, knots, table, half_dt, hold, ptrue, scratch, log, True)
-    eta = attitude_of(x, opt)
-    ctrl = opt[L.OPT_CONTROLLER]
-    nom = L.P_plant_nom
     for a in range(3):
         x[L.TD + a] = log[L.C_phi_ref + a]
         x[L.TD + 3 + a] = 0.0
+    eta = attitude_of(x, opt)  # after X1(0): quaternion angles are unwrapped near X1
+    ctrl = opt[L.OPT_CONTROLLER]
+    nom = L.P_plant_nom
+    for a in range(3):
         nu_a = x[L.RATE + a]
         if ctrl == 2:
             x[L.CTRL + a] = eta[a]

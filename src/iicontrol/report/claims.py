@@ -76,6 +76,8 @@ class Claim:
             names of one run (the first that exists is used).
         bound: Upper bound on the metric (bound claims).
         aggregate: For list-valued metrics (per axis): ``mean`` or ``maxabs``.
+        null_value: Value of a metric present as ``null`` (e.g. ``inf`` for "no instability
+            found up to the largest amplitude tried"); None: null means not available.
         note: How we read the claim (bounds, metric choice).
     """
 
@@ -89,6 +91,7 @@ class Claim:
     runs: tuple[tuple[Ref, ...], ...] = ()
     bound: float | None = None
     aggregate: str = "mean"
+    null_value: float | None = None
     note: str = ""
 
     def scenarios(self) -> set[str]:
@@ -269,10 +272,23 @@ def builtin_claims() -> list[Claim]:
             id="ch5-robustness",
             text="The robustness of I&I control is better than that of backstepping (larger tolerated A)",
             thesis="5.4.2, 5.5",
-            metric="A_star",
+            metric="smallest_unstable_A_at_m1",
             better="higher",
             tunings=_pair("ch5-stability-map", ("ii",), ("backstepping",)),
-            note="A* = smallest relative amplitude of k_r(t), I_R(t) at which the controller is not stable (SPEC 6.16)",
+            null_value=math.inf,
+            note=(
+                "smallest relative amplitude of k_r(t), I_R(t) at the default frequencies at which the controller "
+                "is not stable (SPEC 6.16); inf: stable up to the largest amplitude of the map"
+            ),
+        ),
+        Claim(
+            id="ch5-robustness-region",
+            text="I&I is stable over a larger region of uncertainty amplitude and frequency than backstepping",
+            thesis="5.4.2, 5.5 (beyond: SPEC section 5 stability map)",
+            metric="stable",
+            better="higher",
+            tunings=_pair("ch5-stability-map", ("ii",), ("backstepping",)),
+            note="number of stable points of the amplitude x frequency grid (SPEC 6.16 criterion)",
         ),
         Claim(
             id="ch6-variance",
@@ -332,8 +348,10 @@ def _number(value: Any, aggregate: str) -> float | None:
     return None
 
 
-def lookup(outputs: Mapping[str, ScenarioOutput], ref: Ref, metric: str, aggregate: str = "mean") -> Measured | None:
-    """The measured value of ``metric`` for run ``ref``, or None when that run does not exist.
+def lookup(
+    outputs: Mapping[str, ScenarioOutput], ref: Ref, metric: str, aggregate: str = "mean", null: float | None = None
+) -> Measured | None:
+    """Return the measured value of ``metric`` for run ``ref``, or None when that run does not exist.
 
     Looks in the variant's metrics first, then in summary-level entries a table
     runner may write: ``summary[metric][variant]`` or ``summary[f"{metric}_{variant}"]``.
@@ -345,9 +363,12 @@ def lookup(outputs: Mapping[str, ScenarioOutput], ref: Ref, metric: str, aggrega
     run = f"{scn}/{variant}"
     metrics = out.metrics.get(variant)
     if metrics is not None:
+        value = _number(metrics.get(metric), aggregate)
+        if value is None and null is not None and metric in metrics and metrics[metric] is None:
+            value = null
         return Measured(
             run=run,
-            value=_number(metrics.get(metric), aggregate),
+            value=value,
             status=str(metrics.get("status", "ok")),
             diverged_at=_number(metrics.get("diverged_at"), aggregate),
         )
@@ -360,9 +381,9 @@ def lookup(outputs: Mapping[str, ScenarioOutput], ref: Ref, metric: str, aggrega
     return None
 
 
-def _first(outputs: Mapping[str, ScenarioOutput], refs: Iterable[Ref], metric: str, agg: str) -> Measured | None:
+def _first(outputs: Mapping[str, ScenarioOutput], refs: Iterable[Ref], claim: Claim) -> Measured | None:
     for ref in refs:
-        found = lookup(outputs, ref, metric, agg)
+        found = lookup(outputs, ref, claim.metric, claim.aggregate, claim.null_value)
         if found is not None:
             return found
     return None
@@ -377,8 +398,8 @@ def _better(a: Measured, b: Measured, better: str) -> bool | None:
         if a.diverged_at is None or b.diverged_at is None:
             return None
         return a.diverged_at > b.diverged_at
-    if a.value is None or b.value is None:
-        return None
+    if a.value is None or b.value is None or a.value == b.value:
+        return None  # not comparable, or a tie: the claimed superiority is not shown either way
     return a.value > b.value if better == "higher" else a.value < b.value
 
 
@@ -392,8 +413,8 @@ def _evaluate_ordering(claim: Claim, outputs: Mapping[str, ScenarioOutput]) -> l
     results: list[TuningResult] = []
     base: tuple[Measured | None, Measured | None] = (None, None)
     for i, tuning in enumerate(claim.tunings):
-        a = _first(outputs, tuning.claimed, claim.metric, claim.aggregate)
-        b = _first(outputs, tuning.versus, claim.metric, claim.aggregate)
+        a = _first(outputs, tuning.claimed, claim)
+        b = _first(outputs, tuning.versus, claim)
         if i == 0:
             base = (a, b)
         elif a is not None or b is not None:  # matched tuning: the other side keeps its thesis run
@@ -410,13 +431,15 @@ def _evaluate_ordering(claim: Claim, outputs: Mapping[str, ScenarioOutput]) -> l
         if claim.kind == "stability":
             sep = "vs"
         mark = {True: "holds", False: "reversed", None: "not comparable"}[holds]
+        if holds is None and a.value is not None and a.value == b.value and a.status == b.status:
+            mark = "equal"
         text = f"{a.describe(_short(a.run, b.run))} {sep} {b.describe(_short(b.run, a.run))} ({mark})"
         results.append(TuningResult(tuning.label, holds, [a, b], text))
     return results
 
 
 def _evaluate_bound(claim: Claim, outputs: Mapping[str, ScenarioOutput]) -> list[TuningResult]:
-    found = [_first(outputs, group, claim.metric, claim.aggregate) for group in claim.runs]
+    found = [_first(outputs, group, claim) for group in claim.runs]
     sides = [m for m in found if m is not None]
     if not sides or len(sides) < len(found):
         return [TuningResult("thesis", None, sides, "not run" if not sides else "some runs missing")]

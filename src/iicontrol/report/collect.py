@@ -125,16 +125,34 @@ def _scenario_meta(name: str, configs: dict[str, dict[str, Any]]) -> dict[str, A
         return {}
 
 
+def variants_by_run(variants: Any) -> dict[str, dict[str, Any]]:
+    """``summary["variants"]`` as run name -> metrics.
+
+    SPEC 6.14 writes one entry per variant (``{"ii": {"status": "ok", ...}}``); a table
+    runner may write it column-wise (``{"status": {"run 1": "ok", ...}, "b": {...}}``,
+    pandas' ``to_dict()``), recognised by a ``status`` entry that is itself a mapping,
+    and transposed here.
+    """
+    if not isinstance(variants, dict):
+        return {}
+    if isinstance(variants.get("status"), dict):
+        rows: dict[str, dict[str, Any]] = {}
+        for metric, column in variants.items():
+            if isinstance(column, dict):
+                for run, value in column.items():
+                    rows.setdefault(str(run), {})[str(metric)] = value
+        return rows
+    return {str(k): (dict(v) if isinstance(v, dict) else {"value": v}) for k, v in variants.items()}
+
+
 def read_scenario(path: Path) -> ScenarioOutput:
     """Read one scenario directory."""
     path = Path(path)
     summary = read_json(path / "summary.json")
     names: list[str] = []
-    variants = summary.get("variants")
-    if isinstance(variants, dict):
+    variants = variants_by_run(summary.get("variants"))
+    if variants:
         names = [str(v) for v in variants]
-    else:
-        variants = {}
     # Variant directories not listed in the summary are stale (a previous run); ignore them unless
     # the summary lists no variants at all (a runner that writes only run directories).
     if not names:

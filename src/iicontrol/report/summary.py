@@ -3,7 +3,8 @@
 Columns: ``scenario, chapter, variant, status, diverged_at, diverged_reason``, the
 SPEC 6.9 key metrics present in any row (in the order of
 :data:`iicontrol.scenarios.runners.KEY_METRICS`; per-axis lists JSON-encoded),
-then ``wall_s`` (wall time of the whole scenario, seconds, repeated on each of
+then ``details`` (the row's other scalar entries as JSON, e.g. a stability map's
+counts), ``wall_s`` (wall time of the whole scenario, seconds, repeated on each of
 its rows; for a reused run, the time of the run that produced it), ``cached``
 (the run was reused because its fingerprint had not changed) and ``error`` (why
 a scenario could not run; its row then has status ``error``).
@@ -23,7 +24,7 @@ from .claims import ClaimResult, fmt_number
 from .collect import ScenarioOutput
 
 LEAD_COLUMNS = ("scenario", "chapter", "variant", "status", "diverged_at", "diverged_reason")
-TAIL_COLUMNS = ("wall_s", "cached", "error")
+TAIL_COLUMNS = ("details", "wall_s", "cached", "error")
 MD_METRICS = (
     "pos_err_max_20_30", "pos_err_rms", "att_err_rms", "tv_tau", "vel_est_err_std", "A_star",
     "H_err_max_150_200", "effort_F_pad", "l1_condition",
@@ -48,12 +49,18 @@ def rows_for(out: ScenarioOutput) -> list[dict[str, Any]]:
         row["diverged_at"] = metrics.get("diverged_at")
         row["diverged_reason"] = metrics.get("diverged_reason")
         row.update({k: metrics[k] for k in keys if k in metrics})
+        other = {k: v for k, v in metrics.items() if k not in row and k not in keys and _scalar(v)}
+        row["details"] = json.dumps(other, sort_keys=False) if other else None
         rows.append(row)
     if not rows:
         row = {"scenario": out.name, "chapter": out.chapter, "variant": "", "status": "ok"}
         row.update({k: out.summary[k] for k in keys if k in out.summary and not isinstance(out.summary[k], dict)})
         rows.append(row)
     return rows
+
+
+def _scalar(value: Any) -> bool:
+    return value is None or isinstance(value, (str, int, float, bool))
 
 
 def summary_rows(

@@ -84,9 +84,9 @@ class Scenario:
         data = self.resolve(variant, overrides)
         try:
             if self.plant == "drilling":
-                from ..drilling.config import validate_drilling
+                from ..drilling.config import validate_config
 
-                return validate_drilling(data)
+                return validate_config(data)
             return validate_quadrotor(data)
         except ConfigError as exc:
             raise ConfigError(f"{self.name}/{variant}: {exc}") from None

@@ -173,7 +173,47 @@ def adaptive_metrics(result, cfg) -> dict[str, Any]:
     return out
 
 
-def smoothness_claim(results: dict[str, Any]) -> dict[str, Any] | None:
+def gamma_sensitivity(request: RunRequest, results: dict[str, Any]) -> list[dict[str, Any]]:
+    """``tv_tau`` of ``l1-adaptive`` over the adaptation gains ``extra.l1_gamma_sweep`` (metrics-only batch).
+
+    A large Γ puts the fast content of σ̂ into the control (filtered only by C(s)), so
+    the smoothness comparison depends on Γ; each row says whether L1 is still smoother
+    than ``ii-adaptive``. Empty when either variant was not run.
+    """
+    if "l1-adaptive" not in results or "ii-adaptive" not in results:
+        return []
+    from ..quadrotor.simulate import metrics_from_row, run_kernel
+
+    scn = request.scenario
+    base = scn.validate("l1-adaptive", request.overrides)
+    gammas = base.extra.get("l1_gamma_sweep", [1e3, 1e4, 1e5, 1e6])
+    if not isinstance(gammas, list) or any(
+        isinstance(g, bool) or not isinstance(g, (int, float)) or not (g > 0 and math.isfinite(g)) for g in gammas
+    ):
+        raise ConfigError(f"extra.l1_gamma_sweep: must be a list of finite numbers > 0, got {gammas!r}")
+    if not gammas:
+        return []
+    cfgs = [scn.validate("l1-adaptive", {**request.overrides, "inner.Gamma": float(g)}) for g in gammas]
+    out = run_kernel(cfgs, keep_timeseries=False)
+    tv_ii = results["ii-adaptive"].metrics["tv_tau"]
+    rows = []
+    for g, cfg, met in zip(gammas, cfgs, out.metrics, strict=True):
+        m = metrics_from_row(met, cfg)
+        rows.append(
+            {
+                "Gamma": float(g),
+                "status": m["status"],
+                "tv_tau": m["tv_tau"],
+                "effort_tau": m["effort_tau"],
+                "att_err_rms": m.get("att_err_rms"),
+                "pos_err_max_20_30": m.get("pos_err_max_20_30"),
+                "smoother_than_ii_adaptive": bool(m["status"] == "ok" and m["tv_tau"] < tv_ii),
+            }
+        )
+    return rows
+
+
+def smoothness_claim(results: dict[str, Any], sensitivity: list[dict[str, Any]] | None = None) -> dict[str, Any] | None:
     """``claims`` entry for "L1 is smoother", from ``tv_tau`` (and ``effort_tau``) of the variant pairs run."""
     comparisons = []
     for ii_name, l1_name, label in SMOOTHNESS_PAIRS:
@@ -200,13 +240,23 @@ def smoothness_claim(results: dict[str, Any]) -> dict[str, Any] | None:
     if not decided:
         return None
     verdict = "confirmed" if all(decided) else "refuted" if not any(decided) else "depends on tuning"
-    return {
+    entry = {
         "id": "ch7-l1-smoother",
         "claim": CLAIM_TEXT,
         "measure": "total variation of the applied torque tv_tau = sum ||tau(t_n+1) - tau(t_n)|| (N m)",
         "comparisons": comparisons,
         "verdict": verdict,
     }
+    if sensitivity:
+        entry["sensitivity_Gamma"] = sensitivity
+        flips = [r["Gamma"] for r in sensitivity if not r["smoother_than_ii_adaptive"]]
+        entry["note"] = (
+            f"With the L1 adaptation gain raised to Gamma = {min(flips):g} the L1 torque is rougher than the "
+            "I&I adaptive torque: the verdict holds for the shipped Gamma, not for every tuning."
+            if flips
+            else "L1 stays smoother over the whole Gamma sweep."
+        )
+    return entry
 
 
 @register_runner("adaptive")
@@ -228,7 +278,7 @@ def run_adaptive(request: RunRequest) -> ScenarioOutcome:
     for name, res in results.items():
         res.metrics.update(adaptive_metrics(res, configs[name]))
     extra: dict[str, Any] = {"dt": dts.pop()}
-    claim = smoothness_claim(results)
+    claim = smoothness_claim(results, gamma_sensitivity(request, results))
     if claim is not None:
         extra["claims"] = [claim]
     for name, res in results.items():

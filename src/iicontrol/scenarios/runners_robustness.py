@@ -309,8 +309,8 @@ def run_robustness_bound(request: RunRequest) -> ScenarioOutcome:
         "tolerated_search": tolerated.to_dict(),
         "rows": rows,
         "variants": {
-            f"A={r['amplitude']:g}": {k: r[k] for k in ("status", "certified", "b", "limsup_e", "alpha_norm")}
-            for r in rows
+            q: {f"A={r['amplitude']:g}": r[q] for r in rows}
+            for q in ("certified", "alpha_norm", "b", "limsup_e", "status")
         },
         "note": (
             f"Theorem 5.2 (corrected) certifies relative amplitudes A < {cert:.4g} "
@@ -442,16 +442,20 @@ def run_k_sensitivity(request: RunRequest) -> ScenarioOutcome:
     table["pos_err_max_20_30"] = table["pos_err_max_20_30"].astype(float)
     base = table[table["assumption"] == "baseline"].set_index("variant")["pos_err_max_20_30"]
     table["pos_err_max_20_30_change"] = table["pos_err_max_20_30"] / table["variant"].map(base) - 1.0
-    variants = {
-        f"{r['variant']} {r['assumption']} {r['k_factor']:g}k": {
-            k: r[k] for k in ("status", "pos_err_max_20_30", "pos_err_max_20_30_change", "rotor_force_max")
-        }
-        for r in table.to_dict("records")
-    }
+    records = table.to_dict("records")
+    labels = [f"{r['variant']} {r['assumption']} {r['k_factor']:g}k" for r in records]
+    quantities = (
+        "status",
+        "pos_err_max_20_30",
+        "pos_err_max_20_30_change",
+        "rotor_force_max",
+        "hover_rotor_speed",
+    )
+    variants = {q: {lab: r[q] for lab, r in zip(labels, records, strict=True)} for q in quantities}
     summary = {
         "scenario": scn.name,
         "variants": variants,
-        "rows": table.to_dict("records"),
+        "rows": records,
         "max_abs_change_pos_err_max_20_30": float(np.nanmax(np.abs(table["pos_err_max_20_30_change"]))),
         "wall_seconds": time.perf_counter() - start,
     }

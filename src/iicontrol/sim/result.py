@@ -92,9 +92,14 @@ class Result:
         write_timeseries(directory / f"timeseries.{fmt}", self.columns, fmt)
         write_json(directory / "metrics.json", self.metrics)
         if figures:
-            from ..plots.runs import plot_run
+            if self.config.get("scenario", {}).get("plant") == "drilling":
+                from ..drilling.figures import plot_drilling_run
 
-            plot_run(self, directory / "figures")
+                plot_drilling_run(self, directory / "figures")
+            else:
+                from ..plots.runs import plot_run
+
+                plot_run(self, directory / "figures")
 
 
 def write_timeseries(path: Path, columns: Mapping[str, np.ndarray], fmt: str) -> None:
