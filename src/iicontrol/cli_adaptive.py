@@ -34,7 +34,7 @@ def _positive_option(name: str, value: float | None) -> float | None:
 
 
 def _validate(scn, name: str, overrides: dict[str, Any]):
-    """Validated configuration of one variant (drilling configs by the drilling package's validator)."""
+    """Return the validated configuration of one variant (drilling: the drilling package's validator)."""
     if scn.plant != "drilling":
         return scn.validate(name, overrides)
     from .drilling import config as drilling_config
@@ -70,6 +70,7 @@ def l1_check(
 
     Raises:
         ConfigError: On bad input or when no variant uses ``l1-adaptive``.
+
     """
     from .scenarios.registry import load_scenario
 
@@ -93,9 +94,10 @@ def l1_check(
 
             out[name] = {"plant": "quadrotor", **l1_condition_for(cfg, rho=rho, omega_max=omega_max)}
     if not out:
-        which = f"variant {variant!r} of {scn.name} does not use" if variant is not None else (
-            f"no variant of {scn.name} uses"
-        )
+        if variant is not None:
+            which = f"variant {variant!r} of {scn.name} does not use"
+        else:
+            which = f"no variant of {scn.name} uses"
         raise ConfigError(
             f"l1-check: {which} inner.controller = 'l1-adaptive' (try ch7-adaptive or a ch8-l1-* scenario)"
         )
@@ -121,7 +123,9 @@ def register(app: typer.Typer) -> None:
         variant: Annotated[str | None, typer.Option("--variant", help="check one variant only")] = None,
         set_: Annotated[list[str] | None, typer.Option("--set", help="dotted.key=value override")] = None,
         rho: Annotated[float | None, typer.Option("--rho", help="quadrotor rate bound, rad/s")] = None,
-        omega_max: Annotated[float | None, typer.Option("--omega-max", help="quadrotor |Omega| bound, rad/s")] = None,
+        omega_max: Annotated[
+            float | None, typer.Option("--omega-max", help="quadrotor |Omega| bound, rad/s")
+        ] = None,
         as_json: Annotated[bool, typer.Option("--json", help="print the full result as JSON")] = False,
     ) -> None:
         """Print the L1 design condition ||G||_L1 * L < 1 (SPEC 3.9, F16; drilling (8.29))."""
@@ -130,7 +134,9 @@ def register(app: typer.Typer) -> None:
 
         from .cli import parse_overrides
 
-        result = l1_check(scenario, variant=variant, overrides=parse_overrides(set_), rho=rho, omega_max=omega_max)
+        result = l1_check(
+            scenario, variant=variant, overrides=parse_overrides(set_), rho=rho, omega_max=omega_max
+        )
         console = Console()
         if as_json:
             console.print_json(json.dumps(result))
@@ -149,6 +155,11 @@ def register(app: typer.Typer) -> None:
                 where = f"a = {_fmt(res['a'])}, k = {_fmt(res['k'])}, rho = {_fmt(res['rho'])} rad/s, "
                 where += f"|Omega| <= {_fmt(res['Omega_max'])} rad/s"
                 table.add_row(
-                    name, _fmt(res["norm"]), _fmt(res["L"]), _fmt(res["product"]), str(res["satisfied"]), where
+                    name,
+                    _fmt(res["norm"]),
+                    _fmt(res["L"]),
+                    _fmt(res["product"]),
+                    str(res["satisfied"]),
+                    where,
                 )
         console.print(table)

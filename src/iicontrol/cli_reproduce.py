@@ -24,18 +24,23 @@ def register(app: typer.Typer) -> None:
     @app.command("reproduce")
     def reproduce_command(
         chapters: Annotated[
-            str | None, typer.Option("--chapters", help="comma-separated thesis chapters, e.g. 5,6 (default: 5,6,7,8)")
+            str | None,
+            typer.Option("--chapters", help="comma-separated thesis chapters, e.g. 5,6 (default: 5,6,7,8)"),
         ] = None,
         out: Annotated[Path, typer.Option("--out", help="output directory")] = Path("out"),
         jobs: Annotated[int, typer.Option("--jobs", help="scenarios run at once (process pool)")] = 1,
-        force: Annotated[bool, typer.Option("--force", help="rerun scenarios whose inputs are unchanged")] = False,
+        force: Annotated[
+            bool, typer.Option("--force", help="rerun scenarios whose inputs are unchanged")
+        ] = False,
         scenario: Annotated[
             list[str] | None, typer.Option("--scenario", help="run only this scenario (repeatable)")
         ] = None,
         set_: Annotated[
             list[str] | None, typer.Option("--set", help="dotted.key=value override for every scenario")
         ] = None,
-        fmt: Annotated[str, typer.Option("--format", help="time-series format: parquet, csv or mat")] = "parquet",
+        fmt: Annotated[
+            str, typer.Option("--format", help="time-series format: parquet, csv or mat")
+        ] = "parquet",
         no_report: Annotated[bool, typer.Option("--no-report", help="skip report.html")] = False,
     ) -> int:
         """Run every thesis scenario (SPEC section 5); write summary.csv, summary.md and report.html."""
@@ -49,7 +54,8 @@ def register(app: typer.Typer) -> None:
                 print(f"reproduce: {line}", file=sys.stderr, flush=True)
 
         outcome = reproduce(
-            out, chapters=chapters, scenarios=scenario, jobs=jobs, force=force, overrides=parse_overrides(set_),
+            out, chapters=chapters, scenarios=scenario, jobs=jobs, force=force,
+            overrides=parse_overrides(set_),
             fmt=fmt, progress=interactive, report=not no_report, on_event=log,
         )  # fmt: skip
         _print_outcome(outcome)
@@ -58,8 +64,12 @@ def register(app: typer.Typer) -> None:
     @app.command("report")
     def report_command(
         out: Annotated[Path, typer.Argument(help="output directory of `iicontrol reproduce`")],
-        output: Annotated[Path | None, typer.Option("--output", help="report file (default OUT/report.html)")] = None,
-        static: Annotated[bool, typer.Option("--static", help="static figures only (no plotly 3D view)")] = False,
+        output: Annotated[
+            Path | None, typer.Option("--output", help="report file (default OUT/report.html)")
+        ] = None,
+        static: Annotated[
+            bool, typer.Option("--static", help="static figures only (no plotly 3D view)")
+        ] = False,
     ) -> None:
         """Rebuild OUT/report.html from the scenario outputs under OUT."""
         from .report.builder import build_report
@@ -68,7 +78,9 @@ def register(app: typer.Typer) -> None:
         if not out.is_dir():
             raise ConfigError(f"report: {out} is not a directory")
         if not collect_outputs(out):
-            raise ConfigError(f"report: {out} holds no scenario outputs (no */summary.json or */table.parquet)")
+            raise ConfigError(
+                f"report: {out} holds no scenario outputs (no */summary.json or */table.parquet)"
+            )
         path = build_report(out, output, interactive=False if static else None)
         print(f"report: {path}")
 
@@ -96,4 +108,6 @@ def _print_outcome(outcome) -> None:  # noqa: ANN001 - ReproduceOutcome, importe
         if path.exists():
             console.print(f"wrote {path}")
     if outcome.failed:
-        console.print(f"[red]{len(outcome.failed)} scenario(s) could not run; see {outcome.out / 'errors.txt'}[/red]")
+        console.print(
+            f"[red]{len(outcome.failed)} scenario(s) could not run; see {outcome.out / 'errors.txt'}[/red]"
+        )

@@ -18,6 +18,14 @@ from typing import Any
 
 from .errors import ConfigError
 
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
+
+def _public(path: Path | str, directory: bool = False) -> None:
+    """Give a temporary file or directory the permissions a normal create would (umask applied)."""
+    os.chmod(path, (0o777 if directory else 0o666) & ~_UMASK)
+
 
 def ensure_writable_parent(path: Path) -> None:
     """Create ``path``'s parent if needed and check that it is writable.
@@ -44,6 +52,7 @@ def atomic_directory(path: Path, *, replace: bool = True) -> Iterator[Path]:
     path = Path(path).absolute()
     ensure_writable_parent(path)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
+    _public(tmp, directory=True)
     try:
         yield tmp
     except BaseException:
@@ -68,6 +77,7 @@ def atomic_file(path: Path, mode: str = "w") -> Iterator[Any]:
     ensure_writable_parent(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-", dir=path.parent)
     os.close(fd)
+    _public(tmp)
     try:
         with open(tmp, mode) as fh:
             yield fh
@@ -87,6 +97,7 @@ def atomic_write_path(path: Path) -> contextlib.AbstractContextManager[Path]:
         ensure_writable_parent(target)
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.tmp-", dir=target.parent, suffix=target.suffix)
         os.close(fd)
+        _public(tmp)
         try:
             yield Path(tmp)
             os.replace(tmp, target)
@@ -159,6 +170,7 @@ def staged_output(out: Path) -> Iterator[Path]:
     out = Path(out).absolute()
     ensure_writable_parent(out)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    _public(tmp, directory=True)
     try:
         yield tmp
     except BaseException:

@@ -64,6 +64,7 @@ class ScenarioRun:
         wall_s: Wall time of the run, seconds (for ``cached``: of the run that produced the outputs).
         error: One-line reason for ``error``.
         traceback: Full traceback for ``error``.
+
     """
 
     name: str
@@ -86,6 +87,7 @@ class ReproduceOutcome:
         rows: Rows of ``summary.csv``.
         report: Path of ``report.html`` (None when not built).
         wall_s: Total wall time, seconds.
+
     """
 
     out: Path
@@ -106,6 +108,7 @@ def parse_chapters(value: str | Sequence[int] | None) -> list[int] | None:
 
     Raises:
         ConfigError: For a value that is not a comma-separated list of chapters 5 to 8.
+
     """
     if value is None:
         return None
@@ -120,7 +123,9 @@ def parse_chapters(value: str | Sequence[int] | None) -> list[int] | None:
         except (TypeError, ValueError):
             raise ConfigError(f"--chapters: {item!r} is not a chapter number; allowed: {allowed}") from None
         if number not in CHAPTERS:
-            raise ConfigError(f"--chapters: chapter {number} has no scenarios; allowed: {allowed} (comma-separated)")
+            raise ConfigError(
+                f"--chapters: chapter {number} has no scenarios; allowed: {allowed} (comma-separated)"
+            )
         if number not in chapters:
             chapters.append(number)
     if not chapters:
@@ -147,6 +152,7 @@ def select_scenarios(
 
     Raises:
         UnknownNameError: For a name that is not a shipped scenario.
+
     """
     from .errors import UnknownNameError
     from .scenarios.registry import scenario_names
@@ -155,7 +161,9 @@ def select_scenarios(
     if names:
         unknown = [n for n in names if n not in shipped]
         if unknown:
-            raise UnknownNameError(f"--scenario: unknown scenario {unknown[0]!r}; allowed: {', '.join(shipped)}")
+            raise UnknownNameError(
+                f"--scenario: unknown scenario {unknown[0]!r}; allowed: {', '.join(shipped)}"
+            )
         shipped = [n for n in shipped if n in names]
     picked = [(n, scenario_chapter(n)) for n in shipped]
     if chapters is not None:
@@ -178,6 +186,7 @@ def scenario_fingerprint(name: str, overrides: Mapping[str, Any], fmt: str) -> t
 
     Returns:
         The hex digest and the scenario's variant names.
+
     """
     from .report.provenance import git_commit, package_version
     from .scenarios.registry import load_scenario
@@ -212,7 +221,9 @@ def _is_current(directory: Path, digest: str) -> bool:
 
 
 # --------------------------------------------------------------------------- running
-def _run_one(name: str, out_dir: str, overrides: dict[str, Any], fmt: str) -> tuple[float, str | None, str | None]:
+def _run_one(
+    name: str, out_dir: str, overrides: dict[str, Any], fmt: str
+) -> tuple[float, str | None, str | None]:
     """Run one scenario into ``out_dir``; returns (wall seconds, error line or None, traceback or None)."""
     from .api import run_scenario
 
@@ -309,7 +320,9 @@ class _RunnerProgress:
     def _push(self, description: str | None) -> None:
         text = None
         if description:
-            text = description if description.startswith(self.scenario) else f"{self.scenario} / {description}"
+            text = (
+                description if description.startswith(self.scenario) else f"{self.scenario} / {description}"
+            )
         frac = min(max(self.done / self.total, 0.0), 1.0)
         self.bar.show(text, self.base + self.weight * frac)
 
@@ -346,6 +359,7 @@ def reproduce(
 
     Raises:
         ConfigError: For bad chapters, job count, format, scenario name, or an unwritable ``out``.
+
     """
     from .sim.result import TIMESERIES_FORMATS
 
@@ -367,7 +381,11 @@ def reproduce(
         try:
             run.fingerprint, run.variants = scenario_fingerprint(name, overrides, fmt)
         except Exception as exc:  # noqa: BLE001 - an unloadable scenario file is that scenario's error
-            run.state, run.error, run.traceback = "error", f"{type(exc).__name__}: {exc}", traceback.format_exc()
+            run.state, run.error, run.traceback = (
+                "error",
+                f"{type(exc).__name__}: {exc}",
+                traceback.format_exc(),
+            )
             emit(f"{name}: error: {run.error}")
         runs.append(run)
         if run.state == "error":
@@ -390,7 +408,9 @@ def reproduce(
     return _finish(out, runs, wall, jobs=jobs, overrides=overrides, report=report, chapters=chapters)
 
 
-def _record(run: ScenarioRun, out: Path, result: tuple[float, str | None, str | None], emit: EventHook) -> None:
+def _record(
+    run: ScenarioRun, out: Path, result: tuple[float, str | None, str | None], emit: EventHook
+) -> None:
     run.wall_s, run.error, run.traceback = result
     if run.error is None:
         run.state = "ran"
@@ -421,7 +441,13 @@ def _clear_fingerprint(out: Path, name: str) -> None:
 
 
 def _run_serial(
-    todo: list[ScenarioRun], out: Path, overrides: dict[str, Any], fmt: str, bar: _Bar, done: float, emit: EventHook
+    todo: list[ScenarioRun],
+    out: Path,
+    overrides: dict[str, Any],
+    fmt: str,
+    bar: _Bar,
+    done: float,
+    emit: EventHook,
 ) -> None:
     from .scenarios import runners
 

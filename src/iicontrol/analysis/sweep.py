@@ -170,6 +170,17 @@ def grid_points(axes: Sequence[GridAxis]) -> list[dict[str, Any]]:
 
 
 # --------------------------------------------------------------------------- plan
+def _needs_text(values: Sequence[Any]) -> bool:
+    """Whether an axis's values go into the table as JSON text (lists, tables or mixed types)."""
+    if all(isinstance(v, bool) for v in values) or all(isinstance(v, str) for v in values):
+        return False
+    return not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+
+
+def _column_value(value: Any, text: bool) -> Any:
+    return json.dumps(value) if text else value
+
+
 @dataclass
 class SweepPlan:
     """Every run of a sweep, validated, with its metadata.
@@ -254,6 +265,7 @@ def plan_sweep(
     user = dict(overrides or {})
     configs: list[QuadrotorConfig] = []
     meta: list[dict[str, Any]] = []
+    text_axes = {a.key: _needs_text(a.values) for a in axes}
     for variant in names:
         for point in points:
             data = scn.resolve(variant, {**user, **point, "sim.keep_timeseries": False})
@@ -269,8 +281,15 @@ def plan_sweep(
                     where = ", ".join(f"{k}={v!r}" for k, v in point.items())
                     raise ConfigError(f"{scn.name}/{variant} at {where or 'the base point'}: {exc}") from None
                 configs.append(cfg)
-                meta.append({"run": len(meta), "variant": variant, "controller": cfg.inner.controller,
-                             "seed": cfg.sim.seed, **point})  # fmt: skip
+                meta.append(
+                    {
+                        "run": len(meta),
+                        "variant": variant,
+                        "controller": cfg.inner.controller,
+                        "seed": cfg.sim.seed,
+                    }
+                    | {k: _column_value(v, text_axes[k]) for k, v in point.items()}
+                )
     plan = SweepPlan(scn.name, names, axes, seeds, user, chunk_size, configs, meta)
     ident = {"v": _VERSION, **plan.definition(), "base": scn.base,
              "variant_tables": {v: scn.variants.get(v, {}) for v in names}}  # fmt: skip
@@ -339,10 +358,10 @@ def normalise(table):
     for c in metrics:
         if c not in ("status", "stable", "diverged_reason", "clipped_steps"):
             table[c] = table[c].astype("float64")
-    if "diverged_reason" in table:
-        table["diverged_reason"] = (
-            table["diverged_reason"].astype(object).where(table["diverged_reason"].notna(), None)
-        )
+    for c in table.columns:  # text columns as pandas strings, as Parquet reads them back (missing stays NaN)
+        col = table[c]
+        if col.dtype == object and all(isinstance(v, str) for v in col.dropna()):
+            table[c] = col.astype("str")
     return table.reset_index(drop=True)
 
 

@@ -55,11 +55,13 @@ __all__ = [
     "ROTOR_INPUTS",
     "DEFAULT_CLOSED_LOOP_OUTPUTS",
     "CompiledLoop",
+    "as_config",
     "closed_loop_system",
     "compile_closed_loop",
     "hover_equilibrium",
     "joint_state_names",
     "plant_system",
+    "uncertainty_knots",
 ]
 
 #: States of the 12-state Euler form of SPEC 3.1 (the column names of the engine's output).
@@ -219,6 +221,26 @@ class CompiledLoop:
     half_dt: float
 
 
+def as_config(cfg):
+    """Return a validated :class:`~iicontrol.scenarios.config.QuadrotorConfig` from a config or a mapping.
+
+    ``None`` gives the SPEC defaults; a mapping is validated like a TOML file (SPEC 6.13).
+
+    Raises:
+        ConfigError: For an invalid mapping or an object of another type.
+
+    """
+    from ..scenarios.config import QuadrotorConfig, validate_quadrotor
+
+    if cfg is None:
+        return QuadrotorConfig()
+    if isinstance(cfg, QuadrotorConfig):
+        return cfg
+    if isinstance(cfg, Mapping):
+        return validate_quadrotor(dict(cfg))
+    raise ConfigError(f"config: expected a QuadrotorConfig or a mapping, got {type(cfg).__name__}")
+
+
 def uncertainty_knots(prm: np.ndarray, opt: np.ndarray) -> np.ndarray:
     """Knots of every ``kind = "gauss"`` uncertain parameter over ``sim.duration`` (as the kernel)."""
     from ..quadrotor.simulate import UNCERTAINTY_KEYS
@@ -287,8 +309,8 @@ def closed_loop_system(
     SPEC 6.11) is the system's attribute ``x0`` (also ``sys.compiled.x0``).
 
     Args:
-        cfg: Validated :class:`~iicontrol.scenarios.config.QuadrotorConfig`
-            (default: :func:`iicontrol.api.make_config` defaults).
+        cfg: Validated :class:`~iicontrol.scenarios.config.QuadrotorConfig`, or a plain mapping
+            validated like a scenario file (default: the SPEC defaults).
         outputs: Engine column names to output (any of :data:`iicontrol.layout.COLUMNS`).
         name: System name.
 
@@ -304,10 +326,7 @@ def closed_loop_system(
 
     from ..quadrotor.closed_loop import closed_loop_rhs
 
-    if cfg is None:
-        from ..api import make_config
-
-        cfg = make_config()
+    cfg = as_config(cfg)
     unknown = [o for o in outputs if o not in L.C]
     if unknown or not outputs:
         raise ConfigError(

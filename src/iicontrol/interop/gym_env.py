@@ -84,6 +84,7 @@ from ..quadrotor.model import (
     translational_acceleration,
 )
 from . import ENV_ID
+from .control import as_config, uncertainty_knots
 
 __all__ = ["ENV_ID", "QuadrotorTrackEnv", "register_envs"]
 
@@ -277,9 +278,9 @@ class QuadrotorTrackEnv(gymnasium.Env):
     """Reference tracking with the quadrotor of SPEC 3.1 (see the module docstring for the spaces).
 
     Args:
-        config: Validated :class:`~iicontrol.scenarios.config.QuadrotorConfig`; default: the one built
-            from ``scenario``/``variant``/``overrides`` (``iicontrol.api.make_config``), i.e. the SPEC
-            defaults (helix reference) when none is given.
+        config: :class:`~iicontrol.scenarios.config.QuadrotorConfig` or a mapping (validated like a
+            scenario file); default: built from ``scenario``/``variant``/``overrides``
+            (``iicontrol.api.make_config``), i.e. the SPEC defaults (helix) when none is given.
         scenario: Scenario name or TOML path (ignored when ``config`` is given).
         variant: Variant of ``scenario``.
         overrides: Dotted-key overrides (``{"reference.kind": "setpoint"}``).
@@ -327,6 +328,8 @@ class QuadrotorTrackEnv(gymnasium.Env):
 
         if config is None:
             config = self._make_config(scenario, variant, overrides)
+        else:
+            config = as_config(config)
         if mode not in _MODES:
             raise ConfigError(f"mode: unknown mode {mode!r}; allowed: {', '.join(_MODES)}")
         if yaw not in _YAW:
@@ -345,6 +348,7 @@ class QuadrotorTrackEnv(gymnasium.Env):
         self.render_mode = render_mode
         self.dt = float(config.sim.dt)
         period = self.frame_skip * self.dt
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / period)}  # actions per second
         episode = _positive(config.sim.duration if duration is None else duration, "duration")
         self.n_frames = max(1, int(round(episode / period)))
         self.duration = self.n_frames * period
@@ -450,8 +454,6 @@ class QuadrotorTrackEnv(gymnasium.Env):
     # ------------------------------------------------------------------ gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Start an episode (see the module docstring); returns ``(observation, info)``."""
-        from .control import uncertainty_knots
-
         super().reset(seed=seed)
         rng = self.np_random
         cfg = self.config.initial

@@ -1,4 +1,4 @@
-"""The Python-controller path: user attitude controllers in a plain-Python fixed-step loop (DESIGN principle 4).
+"""Python-controller path: user attitude controllers in a plain-Python fixed-step loop (DESIGN principle 4).
 
 The built-in inner loops are compiled into :func:`~iicontrol.quadrotor.closed_loop.closed_loop_rhs`.
 A user's own attitude law enters here instead, through the :class:`AttitudeController`
@@ -137,6 +137,7 @@ class Measurement(NamedTuple):
         eta: Measured Euler angles η2 = (φ, θ, ψ), rad.
         nu: Measured body rates ν2 = (p, q, r), rad/s.
         Omega: Net rotor speed Ω of (4.14), rad/s (current fixed-point iterate, SPEC 6.2).
+
     """
 
     eta: Vec3
@@ -152,6 +153,7 @@ class AttitudeReference(NamedTuple):
         rate: η̇2d* = X2 of the tracking differentiator (5.31), rad/s.
         acceleration: η̈2d* = Ẋ2, rad/s².
         filtered: The differentiator's X1 (η2d low-pass filtered), rad.
+
     """
 
     eta_d: Vec3
@@ -165,10 +167,11 @@ class AttitudeController(Protocol):
     """A dynamic attitude controller: state xc, torque output, state derivative (pure functions)."""
 
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
-        """Controller state at t = 0 (shape (n_c,), n_c >= 0) from the plant state.
+        """Return the controller state at t = 0, shape (n_c,) with n_c >= 0, from the plant state.
 
         Args:
             x0: Initial plant state ``(x, y, z, vx, vy, vz, φ, θ, ψ, p, q, r)``, shape (12,), SI units.
+
         """
         ...
 
@@ -182,11 +185,13 @@ class AttitudeController(Protocol):
 
 
 def _check_controller(controller: object) -> None:
-    missing = [m for m in ("initial_state", "output", "derivative") if not callable(getattr(controller, m, None))]
+    missing = [
+        m for m in ("initial_state", "output", "derivative") if not callable(getattr(controller, m, None))
+    ]
     if missing:
         raise ConfigError(
             f"controller: {type(controller).__name__} lacks {', '.join(missing)}; "
-            "an AttitudeController needs initial_state(x0), output(t, xc, y, ref) and derivative(t, xc, y, ref)"
+            "an AttitudeController needs initial_state(x0), output(t, xc, y, ref), derivative(t, xc, y, ref)"
         )
 
 
@@ -311,14 +316,17 @@ class _Loop:
         dxc = np.asarray(self.controller.derivative(t, xc, y, ref), dtype=np.float64)
         if not self._checked:
             if dxc.shape != (self.n_c,):
+                shape = (self.n_c,)
                 raise ConfigError(
-                    f"controller.derivative: must return shape ({self.n_c},) like initial_state, got {dxc.shape}"
+                    f"controller.derivative: must return shape {shape} as initial_state, got {dxc.shape}"
                 )
             self._checked = True
         return dxc
 
     # ------------------------------------------------------------------ joint right-hand side
-    def rhs(self, t: float, t_held: float, x: np.ndarray, hold: np.ndarray, log: np.ndarray | None) -> np.ndarray:
+    def rhs(
+        self, t: float, t_held: float, x: np.ndarray, hold: np.ndarray, log: np.ndarray | None
+    ) -> np.ndarray:
         """Joint derivative at (t, x); fills ``log`` (LOG_SIZE,) when given. ``hold`` as in the kernel."""
         prm, opt, ptrue = self.prm, self.opt, self.ptrue
         sig = self.signals(t, t_held, x)
@@ -353,7 +361,9 @@ class _Loop:
         dx[L.RATE + 2] = drift[2] + tr / ptrue[I_IZ] + d[2]
         if opt[L.OPT_ATT_MODEL] == 1:
             a0 = L.ATT
-            dx[a0 : a0 + 4] = quaternion_derivative(x[a0], x[a0 + 1], x[a0 + 2], x[a0 + 3], nu[0], nu[1], nu[2])
+            dx[a0 : a0 + 4] = quaternion_derivative(
+                x[a0], x[a0 + 1], x[a0 + 2], x[a0 + 3], nu[0], nu[1], nu[2]
+            )
         else:
             dx[L.ATT : L.ATT + 3] = euler_rates(eta[0], eta[1], nu[0], nu[1], nu[2])
         dx[L.TD : L.TD + 3] = sig["X2"]
@@ -383,7 +393,7 @@ class _Loop:
             dx[L.OBS + 3 : L.OBS + 6] = d2
 
     def _log(self, t, sig, f_cmd, f_applied, wrench, omega_p, d, log) -> None:
-        """The log row of the compiled engine (controller slots left at zero)."""
+        """Fill the log row of the compiled engine (controller slots left at zero)."""
         log[:] = 0.0
         log[L.C_t] = t
         for a in range(3):
@@ -457,6 +467,7 @@ def simulate_python(
 
     Raises:
         ConfigError: If the controller does not implement the protocol or returns bad shapes.
+
     """
     _check_controller(controller)
     sim = cfg.sim
@@ -517,7 +528,9 @@ def simulate_python(
     for i, col in enumerate(names):
         columns[col] = state_rows[:, i].copy()
     config = cfg.to_dict()
-    config.setdefault("extra", {})["python_controller"] = f"{type(controller).__module__}.{type(controller).__name__}"
+    config.setdefault("extra", {})["python_controller"] = (
+        f"{type(controller).__module__}.{type(controller).__name__}"
+    )
     return Result(
         name=name or cfg.scenario.name, config=config, columns=columns, metrics=metrics_from_row(met, cfg)
     )

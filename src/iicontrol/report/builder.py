@@ -48,7 +48,10 @@ TABLE_ROWS = 40
 
 SPEC_ERRATA = (
     ("(4.5)", "Entry (3,2) of the Euler-rate matrix J2 is sφ/cθ, not cφ/cθ."),
-    ("Table 4.1 / (4.15)", "d = 7.5e-7 is the rotor drag-torque coefficient c_d; the mixer needs d_y = c_d/k."),
+    (
+        "Table 4.1 / (4.15)",
+        "d = 7.5e-7 is the rotor drag-torque coefficient c_d; the mixer needs d_y = c_d/k.",
+    ),
     ("(5.50)", "The closed loop is ė2 = −γμ e1 − (γ+μ) e2 + …, so γ1 = γμ."),
     ("Ch. 6", "Drag is k_t/m; (6.7) needs J1; the observer (6.16) needs −λ(ξ+λy)."),
     ("(7.6)", "Gyroscopic regressors: wrong sign, missing 1/I_x, 1/I_y; drag regressor lacks I_M⁻¹."),
@@ -56,7 +59,10 @@ SPEC_ERRATA = (
     ("(5.39)/(5.40)", "Sign typo in (5.39) (1,3); row 3 of (5.40) garbled; (5.41)–(5.43) are correct."),
     ("(5.47), (5.58)", "ΔI_RR lacks Ω and has a sign error; the ultimate bound (5.58) is wrong."),
     ("(3.27)", "Projection case 3 needs ∇fᵀy > 0; the smooth form multiplies by f(θ)."),
-    ("(8.1), (8.35)", "C_f is dimensionally inconsistent and singular at K_anis = 1.7656; (8.35) implausible."),
+    (
+        "(8.1), (8.35)",
+        "C_f is dimensionally inconsistent and singular at K_anis = 1.7656; (8.35) implausible.",
+    ),
     ("(5.10)–(5.18)", "The literal I&I loop never feeds back the attitude: permanent ≈0.05 rad offsets."),
 )
 """Fallback errata list (SPEC section 0) when ``docs/errata.md`` is not available."""
@@ -98,7 +104,9 @@ def _overview(out: Path, outputs: Sequence[ScenarioOutput]) -> str:
         if status == "error" and row.get("error"):
             cells[2] += f'<br><span class="muted">{h.esc(row.get("error"))}</span>'
         body.append(cells)
-    runs = h.table(header, body, raw=True, cls="runs") if rows else '<p class="note">No run outputs found.</p>'
+    runs = (
+        h.table(header, body, raw=True, cls="runs") if rows else '<p class="note">No run outputs found.</p>'
+    )
     return (
         f'<section class="part" id="overview"><h2>Overview</h2><p>{len(rows)} runs in '
         f"{len({r.get('scenario') for r in rows})} scenarios: {counts}</p>{runs}</section>"
@@ -122,7 +130,11 @@ def _num(value: Any) -> str:
 def _claim_cell(claim: ClaimResult, label: str) -> str:
     tuning = claim.tuning(label)
     if tuning is None:
-        return '<span class="muted">—</span>' if label != "thesis" or not claim.tunings else h.esc(claim.tunings[0].text)
+        return (
+            '<span class="muted">—</span>'
+            if label != "thesis" or not claim.tunings
+            else h.esc(claim.tunings[0].text)
+        )
     links = ", ".join(
         f'<a href="#scn-{h.esc(h.slug(s.run.split("/")[0]))}">{h.esc(s.run)}</a>' for s in tuning.sides
     )
@@ -133,7 +145,8 @@ def _claim_cell(claim: ClaimResult, label: str) -> str:
 def _claims(claims: Sequence[ClaimResult]) -> str:
     rows = []
     for c in claims:
-        desc = f"<strong>{h.esc(c.text)}</strong><br><span class=\"muted\">thesis {h.esc(c.thesis)} · {h.esc(c.id)}"
+        desc = f'<strong>{h.esc(c.text)}</strong><br><span class="muted">'
+        desc += f"thesis {h.esc(c.thesis)} · {h.esc(c.id)}"
         if c.source != "built-in":
             desc += f" · from {h.esc(c.source)}/summary.json"
         desc += "</span>"
@@ -154,14 +167,19 @@ def _claims(claims: Sequence[ClaimResult]) -> str:
         tally[c.verdict] = tally.get(c.verdict, 0) + 1
     counts = " ".join(h.badge(f"{n} {v}", f"v-{h.slug(v)}") for v, n in tally.items())
     legend = (
-        "<p class=\"note\"><em>confirmed</em>: the claimed ordering holds at the thesis's tuning and at the matched "
-        "tuning; <em>refuted</em>: reversed at both; <em>depends on tuning</em>: otherwise; <em>partial</em>: only "
+        '<p class="note"><em>confirmed</em>: the claimed ordering holds at the thesis\'s tuning and '
+        "at the matched "
+        "tuning; <em>refuted</em>: reversed at both; <em>depends on tuning</em>: otherwise; "
+        "<em>partial</em>: only "
         "the thesis's tuning was run; <em>not run</em>: the scenario has not been run. A run that ends "
         "<code>ok</code> beats one that diverged, whatever the metric.</p>"
     )
     return (
-        f'<section class="part" id="claims"><h2>Thesis claims beside our measurements</h2><p>{counts}</p>{legend}'
-        + h.table(["claim", "metric", "thesis tuning", "matched tuning", "verdict"], rows, raw=True, cls="claims")
+        '<section class="part" id="claims"><h2>Thesis claims beside our '
+        f"measurements</h2><p>{counts}</p>{legend}"
+        + h.table(
+            ["claim", "metric", "thesis tuning", "matched tuning", "verdict"], rows, raw=True, cls="claims"
+        )
         + "</section>"
     )
 
@@ -187,9 +205,25 @@ def _summary_extras(out: ScenarioOutput) -> str:
         return ""
     rows = []
     for k, v in items:
-        text = json.dumps(v) if isinstance(v, (dict, list)) else fmt_number(v)
-        rows.append([k, text if len(text) < 400 else text[:400] + " …"])
+        text = _compact(v)
+        rows.append([k, text if len(text) < 600 else text[:600] + " …"])
     return "<h4>Scenario summary</h4>" + h.table(["entry", "value"], rows)
+
+
+def _compact(value: Any, depth: int = 0) -> str:
+    """Readable one-line text of a summary entry (nested mappings as ``key = value``; records counted)."""
+    if isinstance(value, dict):
+        if depth >= 2:
+            return "{…}"
+        return "; ".join(f"{k} = {_compact(v, depth + 1)}" for k, v in value.items()) or "{}"
+    if isinstance(value, list):
+        if value and all(isinstance(v, dict) for v in value):
+            return f"{len(value)} records"
+        shown = ", ".join(_compact(v, depth + 1) for v in value[:12])
+        if len(value) > 12:
+            return f"[{shown}, …] ({len(value)} values)"
+        return f"[{shown}]"
+    return fmt_number(value)
 
 
 def _table_block(out: ScenarioOutput) -> str:
@@ -199,7 +233,10 @@ def _table_block(out: ScenarioOutput) -> str:
     if frame is None:
         return '<p class="note">table.parquet could not be read.</p>'
     shown = frame.head(TABLE_ROWS)
-    rows = [[fmt_number(v.item() if hasattr(v, "item") else v) for v in rec] for rec in shown.itertuples(index=False)]
+    rows = [
+        [fmt_number(v.item() if hasattr(v, "item") else v) for v in rec]
+        for rec in shown.itertuples(index=False)
+    ]
     note = f" (first {TABLE_ROWS} of {len(frame)} rows)" if len(frame) > TABLE_ROWS else ""
     return f"<h4>Table{h.esc(note)}</h4>" + h.table([str(c) for c in frame.columns], rows)
 
@@ -244,7 +281,8 @@ def _scenario_block(out: ScenarioOutput, interactive: bool) -> str:
         if fig is not None:
             data_id = f"traj-data-{h.slug(out.name)}"
             parts.append(
-                f'<h4>Interactive 3D path</h4><script type="application/json" id="{data_id}">{figure_json(fig)}'
+                '<h4>Interactive 3D path</h4><script type="application/json" '
+                f'id="{data_id}">{figure_json(fig)}'
                 f'</script><div class="traj3d" id="traj-{h.slug(out.name)}" data-source="{data_id}">'
                 '<div class="fallback">Loading the interactive view…</div></div>'
             )
@@ -257,7 +295,8 @@ def _chapter(chapter: int, title: str, outputs: Sequence[ScenarioOutput], intera
     body = "".join(_scenario_block(o, interactive) for o in mine)
     if not mine:
         body = f'<p class="note">No chapter {chapter} scenario has been run (or landed) yet.</p>'
-    return f'<section class="part chapter" id="chapter-{chapter}"><h2>Chapter {chapter}: {h.esc(title)}</h2>{body}</section>'
+    heading = f"<h2>Chapter {chapter}: {h.esc(title)}</h2>"
+    return f'<section class="part chapter" id="chapter-{chapter}">{heading}{body}</section>'
 
 
 def _sens_tables(tables: Sequence[SensitivityTable], missing: str) -> str:
@@ -276,19 +315,24 @@ def _sensitivity(outputs: Sequence[ScenarioOutput]) -> str:
         k_sensitivity(outputs),
         "No k-sensitivity output found (a scenario such as ch5-k-sensitivity writes it).",
     )
-    cf = _sens_tables(cf_sensitivity(outputs), "No chapter 8 output found: the C_f readings have not been run.")
+    cf = _sens_tables(
+        cf_sensitivity(outputs), "No chapter 8 output found: the C_f readings have not been run."
+    )
     return (
         '<section class="part" id="sensitivity"><h2>Sensitivity to the assumed constants</h2>'
-        '<p class="note">The thesis gives neither the rotor thrust coefficient <code>k</code> (assumed 3.13e-5 N s², '
-        "SPEC 6.1) nor a dimensionally consistent <code>C_f</code> (reading B, regularised, by default; reading A, "
+        '<p class="note">The thesis gives neither the rotor thrust coefficient <code>k</code> '
+        "(assumed 3.13e-5 N s², "
+        "SPEC 6.1) nor a dimensionally consistent <code>C_f</code> (reading B, regularised, by "
+        "default; reading A, "
         "literal, singular at K_anis = 1.7656; SPEC 6.8).</p>"
-        f'<h3 id="sensitivity-k">Thrust coefficient k</h3>{k}<h3 id="sensitivity-cf">C_f reading</h3>{cf}</section>'
+        f'<h3 id="sensitivity-k">Thrust coefficient k</h3>{k}<h3 id="sensitivity-cf">C_f '
+        f"reading</h3>{cf}</section>"
     )
 
 
 def _errata(errata: Path | None) -> str:
     if errata is not None and errata.is_file():
-        body = markdown_to_html(errata.read_text(encoding="utf-8"))
+        body = markdown_to_html(errata.read_text(encoding="utf-8"), heading_offset=2)
         source = f'<p class="note">From <code>{h.esc(errata.name)}</code>.</p>'
     else:
         body = h.table(["where", "correction"], [list(r) for r in SPEC_ERRATA])
@@ -310,12 +354,22 @@ def _provenance(out: Path, outputs: Sequence[ScenarioOutput]) -> str:
             sim = o.configs.get(variant, {}).get("sim", {})
             step = sim.get("dt", sim.get("ds"))
             rows.append(
-                [o.name, variant, fmt_number(sim.get("seed")), fmt_number(step), str(sim.get("integrator", "—")),
-                 str(sim.get("control", "—")), fmt_number(sim.get("duration"))]
-            )  # fmt: skip
-    runs = h.table(["scenario", "variant", "seed", "step (dt or ds)", "integrator", "control", "duration"], rows)
+                [
+                    o.name,
+                    variant,
+                    fmt_number(sim.get("seed")),
+                    fmt_number(step),
+                    str(sim.get("integrator", "—")),
+                    str(sim.get("control", "—")),
+                    fmt_number(sim.get("duration")),
+                ]
+            )
+    runs = h.table(
+        ["scenario", "variant", "seed", "step (dt or ds)", "integrator", "control", "duration"], rows
+    )
     return (
-        f'<section class="part" id="provenance"><h2>Provenance</h2><p class="note">Recorded {h.esc(origin)}.</p>'
+        '<section class="part" id="provenance"><h2>Provenance</h2><p class="note">Recorded '
+        f"{h.esc(origin)}.</p>"
         f'<dl class="prov">{items}</dl><h3>Seeds and step sizes</h3>{runs}</section>'
     )
 
@@ -343,6 +397,7 @@ def build_report(
 
     Raises:
         ConfigError: If ``out`` is not a directory.
+
     """
     out = Path(out)
     if not out.is_dir():
@@ -372,7 +427,9 @@ def build_report(
     body += [_chapter(c, t, outputs, use_views) for c, t in CHAPTERS.items()]
     if others:
         blocks = "".join(_scenario_block(o, use_views) for o in others)
-        body.append(f'<section class="part chapter" id="chapter-other"><h2>Other scenarios</h2>{blocks}</section>')
+        body.append(
+            f'<section class="part chapter" id="chapter-other"><h2>Other scenarios</h2>{blocks}</section>'
+        )
     body += [_sensitivity(outputs), _errata(Path(errata) if errata is not None else default_errata_path()),
              _provenance(out, outputs)]  # fmt: skip
     document = h.page(title, subtitle, nav, "\n".join(body), plotly_js=js)

@@ -79,6 +79,7 @@ class Claim:
         null_value: Value of a metric present as ``null`` (e.g. ``inf`` for "no instability
             found up to the largest amplitude tried"); None: null means not available.
         note: How we read the claim (bounds, metric choice).
+
     """
 
     id: str
@@ -95,7 +96,7 @@ class Claim:
     note: str = ""
 
     def scenarios(self) -> set[str]:
-        """The scenarios of this claim's bound runs and thesis-tuning runs (not the matched ones)."""
+        """Return the scenarios of this claim's bound runs and thesis-tuning runs (not the matched ones)."""
         refs = [ref for group in self.runs for ref in group]
         for t in self.tunings[:1]:
             refs += list(t.claimed) + list(t.versus)
@@ -119,6 +120,13 @@ class Measured:
             tail = f", {fmt_number(self.value)}" if self.value is not None else ""
             return f"{name}: diverged{when}{tail}"
         return f"{name}: {fmt_number(self.value)}"
+
+    def describe_status(self, short: str | None = None) -> str:
+        """``name: ok`` or ``name: diverged at t = ...``."""
+        name = short or self.run
+        if self.status == "diverged" and self.diverged_at is not None:
+            return f"{name}: diverged at t = {fmt_number(self.diverged_at)}"
+        return f"{name}: {self.status}"
 
 
 @dataclass
@@ -155,180 +163,21 @@ class ClaimResult:
         return seen
 
     def tuning(self, label: str) -> TuningResult | None:
-        """The tuning result with this label."""
+        """Return the tuning result with this label."""
         return next((t for t in self.tunings if t.label == label), None)
 
 
 def fmt_number(value: Any) -> str:
-    """Four significant digits; ``—`` for missing values."""
+    """Format with four significant digits; ``—`` for missing values (None, NaN)."""
     if value is None:
         return "—"
     if isinstance(value, bool):
         return str(value).lower()
     if isinstance(value, float):
-        return "nan" if math.isnan(value) else f"{value:.4g}"
+        return "—" if math.isnan(value) else f"{value:.4g}"
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(fmt_number(v) for v in value) + "]"
     return str(value)
-
-
-# --------------------------------------------------------------------------- built-in claims
-def _matched(*refs: Ref) -> tuple[Ref, ...]:
-    out: list[Ref] = []
-    for scn, var in refs:
-        out += [(scn, f"{var}-matched"), (f"{scn}-matched", var)]
-    return tuple(out)
-
-
-def _pair(label_scn: str, claimed: Sequence[str], versus: Sequence[str]) -> tuple[Tuning, Tuning]:
-    thesis = Tuning("thesis", tuple((label_scn, v) for v in claimed), tuple((label_scn, v) for v in versus))
-    matched = Tuning(
-        "matched",
-        _matched(*((label_scn, v) for v in claimed)),
-        _matched(*((label_scn, v) for v in versus)),
-    )
-    return thesis, matched
-
-
-def _drilling_claims() -> list[Claim]:
-    claims: list[Claim] = []
-    what = (
-        ("energy", "effort_F_pad", "I&I adaptive control consumes less energy than L1 adaptive control"),
-        ("tracking", "H_err_max_150_200", "I&I adaptive control tracks the reference better than L1"),
-        ("magnitude", "F_pad_max", "The I&I adaptive control signal is smaller than the L1 one"),
-    )
-    for key, metric, text in what:
-        for case in (1, 2, 3):
-            ii, l1 = f"ch8-ii-case{case}", f"ch8-l1-case{case}"
-            thesis = Tuning("thesis", ((ii, "ii-adaptive"),), ((l1, "l1-adaptive"),))
-            matched = Tuning(
-                "matched",
-                ((ii, "matched"), (ii, "ii-adaptive-matched")),
-                ((l1, "l1-adaptive-matched"), (l1, "matched")),
-            )
-            claims.append(
-                Claim(
-                    id=f"ch8-{key}-case{case}",
-                    text=f"{text} (case {case})",
-                    thesis="8.4 (Figs 8.2-8.8), 8.5",
-                    metric=metric,
-                    tunings=(thesis, matched),
-                    note="matched tuning: the I&I target equals the L1 reference system (K = a_m)",
-                )
-            )
-    claims.append(
-        Claim(
-            id="ch8-l1-condition",
-            text="The L1-norm condition (8.35) holds (thesis value 9.0181e-17 < 1)",
-            thesis="8.4, eq. (8.35)",
-            metric="l1_condition",
-            kind="bound",
-            runs=((("ch8-l1-nominal", "l1-adaptive"),),),
-            bound=1.0,
-            note="SPEC 6.8 definition of the condition (8.29); the printed value is implausible (SPEC 1, (8.35))",
-        )
-    )
-    return claims
-
-
-def builtin_claims() -> list[Claim]:
-    """The thesis's claims that SPEC section 5 asks the report to check, in chapter order."""
-    observer_ii = ("ii-observer", "ii", "ii-ii")
-    return [
-        Claim(
-            id="ch5-nominal-accuracy",
-            text="Under nominal parameters both controllers track the helix accurately",
-            thesis="5.4.1, Figs 5.2-5.7",
-            metric="pos_err_max_20_30",
-            kind="bound",
-            runs=((("ch5-nominal", "ii"),), (("ch5-nominal", "backstepping"),)),
-            bound=0.01,
-            note="'accurately' read as a maximum position error below 1 cm over t in [20, 30] s",
-        ),
-        Claim(
-            id="ch5-chattering",
-            text="The I&I control inputs have less chattering than backstepping's",
-            thesis="5.4.1, Figs 5.8-5.9",
-            metric="tv_tau",
-            tunings=_pair("ch5-nominal", ("ii",), ("backstepping",)),
-            note="chattering measured as the total variation of the torque, sum of |Δτ|",
-        ),
-        Claim(
-            id="ch5-uncertain-below",
-            text="Near backstepping's instability point, I&I performs better than backstepping",
-            thesis="5.4.2, Figs 5.10-5.17",
-            metric="pos_err_rms",
-            tunings=_pair("ch5-uncertain-below", ("ii",), ("backstepping",)),
-        ),
-        Claim(
-            id="ch5-uncertain-above",
-            text="Beyond that point backstepping becomes unstable while I&I stays stable",
-            thesis="5.4.2, Figs 5.18-5.19",
-            metric="status",
-            kind="stability",
-            tunings=_pair("ch5-uncertain-above", ("ii",), ("backstepping",)),
-        ),
-        Claim(
-            id="ch5-robustness",
-            text="The robustness of I&I control is better than that of backstepping (larger tolerated A)",
-            thesis="5.4.2, 5.5",
-            metric="smallest_unstable_A_at_m1",
-            better="higher",
-            tunings=_pair("ch5-stability-map", ("ii",), ("backstepping",)),
-            null_value=math.inf,
-            note=(
-                "smallest relative amplitude of k_r(t), I_R(t) at the default frequencies at which the controller "
-                "is not stable (SPEC 6.16); inf: stable up to the largest amplitude of the map"
-            ),
-        ),
-        Claim(
-            id="ch5-robustness-region",
-            text="I&I is stable over a larger region of uncertainty amplitude and frequency than backstepping",
-            thesis="5.4.2, 5.5 (beyond: SPEC section 5 stability map)",
-            metric="stable",
-            better="higher",
-            tunings=_pair("ch5-stability-map", ("ii",), ("backstepping",)),
-            note="number of stable points of the amplitude x frequency grid (SPEC 6.16 criterion)",
-        ),
-        Claim(
-            id="ch6-variance",
-            text="The variance of the I&I observer's estimation error is much smaller than the Luenberger observer's",
-            thesis="6.4, Fig. 6.5; 9.2",
-            metric="vel_est_err_std",
-            tunings=_pair("ch6-observers", observer_ii, ("luenberger",)),
-            note="standard deviation of the velocity-estimation error over t >= 5 s, mean of the three axes",
-        ),
-        Claim(
-            id="ch6-mean",
-            text="The I&I observer's estimation error has zero mean",
-            thesis="6.4, Fig. 6.4",
-            metric="vel_est_err_mean",
-            kind="bound",
-            runs=(tuple(("ch6-observers", v) for v in observer_ii),),
-            bound=0.01,
-            aggregate="maxabs",
-            note="'zero mean' read as |mean| below 0.01 m/s on every axis over t >= 5 s",
-        ),
-        Claim(
-            id="ch7-smoothness",
-            text="L1 adaptive control produces a smoother control signal than I&I adaptive control",
-            thesis="7.3, Fig. 7.11; 7.4",
-            metric="tv_tau",
-            tunings=_pair("ch7-adaptive", ("l1-adaptive",), ("ii-adaptive",)),
-            note="smoothness measured as the total variation of the torque, sum of |Δτ|",
-        ),
-        Claim(
-            id="ch7-tracking",
-            text="Both adaptive controllers show acceptable trajectory tracking",
-            thesis="7.3-7.4, Figs 7.3-7.10",
-            metric="pos_err_max_20_30",
-            kind="bound",
-            runs=((("ch7-adaptive", "ii-adaptive"),), (("ch7-adaptive", "l1-adaptive"),)),
-            bound=0.05,
-            note="'acceptable' read as a maximum position error below 5 cm over t in [20, 30] s",
-        ),
-        *_drilling_claims(),
-    ]
 
 
 # --------------------------------------------------------------------------- evaluation
@@ -349,7 +198,11 @@ def _number(value: Any, aggregate: str) -> float | None:
 
 
 def lookup(
-    outputs: Mapping[str, ScenarioOutput], ref: Ref, metric: str, aggregate: str = "mean", null: float | None = None
+    outputs: Mapping[str, ScenarioOutput],
+    ref: Ref,
+    metric: str,
+    aggregate: str = "mean",
+    null: float | None = None,
 ) -> Measured | None:
     """Return the measured value of ``metric`` for run ``ref``, or None when that run does not exist.
 
@@ -427,13 +280,16 @@ def _evaluate_ordering(claim: Claim, outputs: Mapping[str, ScenarioOutput]) -> l
             holds: bool | None = a.status == "ok" and b.status == "diverged"
         else:
             holds = _better(a, b, claim.better)
-        sep = {True: ">" if claim.better == "higher" else "<", False: "vs", None: "vs"}[holds]
+        na, nb = _short(a.run, b.run), _short(b.run, a.run)
         if claim.kind == "stability":
-            sep = "vs"
+            text = f"{a.describe_status(na)} vs {b.describe_status(nb)} ({'holds' if holds else 'fails'})"
+            results.append(TuningResult(tuning.label, holds, [a, b], text))
+            continue
+        sep = {True: ">" if claim.better == "higher" else "<", False: "vs", None: "vs"}[holds]
         mark = {True: "holds", False: "reversed", None: "not comparable"}[holds]
         if holds is None and a.value is not None and a.value == b.value and a.status == b.status:
             mark = "equal"
-        text = f"{a.describe(_short(a.run, b.run))} {sep} {b.describe(_short(b.run, a.run))} ({mark})"
+        text = f"{a.describe(na)} {sep} {b.describe(nb)} ({mark})"
         results.append(TuningResult(tuning.label, holds, [a, b], text))
     return results
 
@@ -514,7 +370,9 @@ def parse_runner_claims(out: ScenarioOutput) -> list[ClaimResult]:
         better = str(entry.get("better", "lower"))
         tunings_raw = entry.get("tunings", [])
         if isinstance(tunings_raw, Mapping):
-            tunings_raw = [dict(v, label=v.get("label", k)) for k, v in tunings_raw.items() if isinstance(v, Mapping)]
+            tunings_raw = [
+                dict(v, label=v.get("label", k)) for k, v in tunings_raw.items() if isinstance(v, Mapping)
+            ]
         tunings: list[TuningResult] = []
         for i, t in enumerate(tunings_raw if isinstance(tunings_raw, list) else []):
             if not isinstance(t, Mapping):
@@ -528,11 +386,15 @@ def parse_runner_claims(out: ScenarioOutput) -> list[ClaimResult]:
                 text = str(t["text"])
             elif len(sides) == 2:
                 mark = {True: "holds", False: "reversed", None: "not comparable"}[holds]
-                text = f"{sides[0].describe(_short(sides[0].run, sides[1].run))} vs " \
-                       f"{sides[1].describe(_short(sides[1].run, sides[0].run))} ({mark})"
+                text = (
+                    f"{sides[0].describe(_short(sides[0].run, sides[1].run))} vs "
+                    f"{sides[1].describe(_short(sides[1].run, sides[0].run))} ({mark})"
+                )
             else:
                 text = "; ".join(s.describe() for s in sides) or "—"
-            tunings.append(TuningResult(str(t.get("label", "thesis" if i == 0 else "matched")), holds, sides, text))
+            tunings.append(
+                TuningResult(str(t.get("label", "thesis" if i == 0 else "matched")), holds, sides, text)
+            )
         verdict = str(entry.get("verdict", "")).strip().lower()
         if verdict not in VERDICTS:
             verdict = verdict_of([t.holds for t in tunings], max(len(tunings), 1))
@@ -551,23 +413,30 @@ def parse_runner_claims(out: ScenarioOutput) -> list[ClaimResult]:
     return results
 
 
-def evaluate_claims(outputs: Sequence[ScenarioOutput], claims: Sequence[Claim] | None = None) -> list[ClaimResult]:
-    """The claims table: built-in claims (minus those a runner replaced) and runner-written claims.
+def evaluate_claims(
+    outputs: Sequence[ScenarioOutput], claims: Sequence[Claim] | None = None
+) -> list[ClaimResult]:
+    """Build the claims table: built-in claims (minus those a runner replaced) and runner-written claims.
 
     Args:
         outputs: Collected scenario outputs.
-        claims: Claims to check (default :func:`builtin_claims`).
+        claims: Claims to check (default :func:`iicontrol.report.thesis_claims.builtin_claims`).
 
     Returns:
         One :class:`ClaimResult` per claim, built-in claims first in chapter order,
         each runner's claims in place of the built-in ones it replaces.
+
     """
     by_name = {o.name: o for o in outputs}
     written = {o.name: parse_runner_claims(o) for o in outputs}
     written = {k: v for k, v in written.items() if v}
     results: list[ClaimResult] = []
     placed: set[str] = set()
-    for claim in claims if claims is not None else builtin_claims():
+    if claims is None:
+        from .thesis_claims import builtin_claims
+
+        claims = builtin_claims()
+    for claim in claims:
         scns = claim.scenarios()
         owner = next(iter(scns)) if len(scns) == 1 else None
         if owner in written:

@@ -40,6 +40,7 @@ class ScenarioOutput:
         configs: Variant name -> resolved configuration (``config.toml``).
         figures: Comparison figures (PNG paths), in figure-set order.
         table: Path of ``table.parquet`` if present.
+
     """
 
     name: str
@@ -63,7 +64,7 @@ class ScenarioOutput:
         return list(self.metrics)
 
     def timeseries_path(self, variant: str) -> Path | None:
-        """The variant's time-series file, if one was written."""
+        """Return the variant's time-series file, if one was written."""
         for name in TIMESERIES_NAMES:
             path = self.path / variant / name
             if path.is_file():
@@ -72,7 +73,7 @@ class ScenarioOutput:
 
 
 def chapter_of(name: str, meta: dict[str, Any]) -> int | None:
-    """Thesis chapter of a scenario: ``[scenario] chapter``, else the ``chN-`` name prefix, else its section."""
+    """Return a scenario's thesis chapter: ``[scenario] chapter``, else its ``chN-`` prefix or section."""
     value = meta.get("chapter")
     if isinstance(value, int) and not isinstance(value, bool):
         return value
@@ -86,7 +87,7 @@ def chapter_of(name: str, meta: dict[str, Any]) -> int | None:
 
 
 def read_json(path: Path) -> dict[str, Any]:
-    """A JSON object from ``path``; ``{}`` if the file is absent or not a JSON object."""
+    """Read a JSON object from ``path``; ``{}`` if the file is absent or not a JSON object."""
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
@@ -95,7 +96,7 @@ def read_json(path: Path) -> dict[str, Any]:
 
 
 def read_toml(path: Path) -> dict[str, Any]:
-    """A TOML table from ``path``; ``{}`` if absent or invalid."""
+    """Read a TOML table from ``path``; ``{}`` if absent or invalid."""
     try:
         return tomllib.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
@@ -204,7 +205,7 @@ def collect_outputs(out: Path) -> list[ScenarioOutput]:
 
 
 def read_table(path: Path, max_rows: int | None = None):
-    """A ``table.parquet`` as a pandas DataFrame (first ``max_rows`` rows), or None if unreadable."""
+    """Read a ``table.parquet`` as a pandas DataFrame (first ``max_rows`` rows), or None if unreadable."""
     try:
         import pandas as pd
 
@@ -215,7 +216,7 @@ def read_table(path: Path, max_rows: int | None = None):
 
 
 def read_timeseries(path: Path, columns: tuple[str, ...]) -> dict[str, Any] | None:
-    """Selected columns of a time-series file (Parquet, CSV or MAT) as numpy arrays, or None."""
+    """Read selected columns of a time-series file (Parquet, CSV or MAT) as numpy arrays, or None."""
     import numpy as np
 
     try:

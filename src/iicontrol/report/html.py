@@ -63,7 +63,8 @@ VIEW_SCRIPT = """
   function webglAvailable() {
     try {
       var c = document.createElement('canvas');
-      return !!(window.WebGLRenderingContext && (c.getContext('webgl') || c.getContext('experimental-webgl')));
+      var ctx = c.getContext('webgl') || c.getContext('experimental-webgl');
+      return !!(window.WebGLRenderingContext && ctx);
     } catch (e) { return false; }
   }
   var views = document.querySelectorAll('.traj3d[data-source]');
@@ -71,8 +72,10 @@ VIEW_SCRIPT = """
   views.forEach(function (el) {
     var fallback = el.querySelector('.fallback');
     if (typeof Plotly === 'undefined' || !gl) {
-      if (fallback) { fallback.textContent = gl ? 'Interactive view unavailable (plotly not bundled).'
-                                                : 'This browser has no WebGL: see the static 3D path figure above.'; }
+      if (fallback) {
+        fallback.textContent = gl ? 'Interactive view unavailable (plotly not bundled).'
+                                  : 'This browser has no WebGL: see the static 3D path figure above.';
+      }
       el.setAttribute('data-rendered', 'no');
       return;
     }
@@ -91,7 +94,7 @@ def esc(value: object) -> str:
 
 
 def slug(text: str) -> str:
-    """An ``id``-safe slug."""
+    """Return an ``id``-safe slug of ``text``."""
     out = "".join(ch if ch.isalnum() else "-" for ch in text.lower())
     while "--" in out:
         out = out.replace("--", "-")
@@ -99,12 +102,12 @@ def slug(text: str) -> str:
 
 
 def badge(text: str, kind: str) -> str:
-    """A coloured label; ``kind`` picks the CSS class (``v-<verdict>`` or ``s-<status>``)."""
+    """Return a coloured label; ``kind`` picks the CSS class (``v-<verdict>`` or ``s-<status>``)."""
     return f'<span class="badge {esc(kind)}">{esc(text)}</span>'
 
 
 def table(header: Sequence[str], rows: Sequence[Sequence[str]], *, raw: bool = False, cls: str = "") -> str:
-    """An HTML table; cells are escaped unless ``raw`` (then they are trusted HTML fragments)."""
+    """Return an HTML table; cells are escaped unless ``raw`` (then they are trusted HTML fragments)."""
     head = "".join(f"<th>{esc(h)}</th>" for h in header)
     body = []
     for row in rows:
@@ -115,7 +118,9 @@ def table(header: Sequence[str], rows: Sequence[Sequence[str]], *, raw: bool = F
             cells.append(f'<td class="num">{text}</td>' if numeric else f"<td>{text}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
     klass = f' class="{esc(cls)}"' if cls else ""
-    return f'<div class="scroll"><table{klass}><thead><tr>{head}</tr></thead><tbody>{"".join(body)}</tbody></table></div>'
+    rows_html = "".join(body)
+    inner = f"<thead><tr>{head}</tr></thead><tbody>{rows_html}</tbody>"
+    return f'<div class="scroll"><table{klass}>{inner}</table></div>'
 
 
 def _looks_numeric(text: str) -> bool:
@@ -127,20 +132,23 @@ def _looks_numeric(text: str) -> bool:
 
 
 def png_data_uri(path: Path) -> str:
-    """A ``data:image/png;base64`` URI of a PNG file."""
+    """Return a ``data:image/png;base64`` URI of a PNG file."""
     return "data:image/png;base64," + base64.b64encode(Path(path).read_bytes()).decode("ascii")
 
 
 def figure(path: Path, caption: str, *, scenario: str) -> str:
-    """An embedded figure (PNG as data URI) with its caption."""
+    """Return an embedded figure (PNG as data URI) with its caption."""
     return (
         f'<figure class="fig" data-scenario="{esc(scenario)}" data-stem="{esc(path.stem)}">'
-        f'<img alt="{esc(caption)}" src="{png_data_uri(path)}"><figcaption>{esc(caption)}</figcaption></figure>'
+        f'<img alt="{esc(caption)}" '
+        f'src="{png_data_uri(path)}"><figcaption>{esc(caption)}</figcaption></figure>'
     )
 
 
-def page(title: str, subtitle: str, nav: Sequence[tuple[str, str]], body: str, *, plotly_js: str | None) -> str:
-    """The complete HTML document."""
+def page(
+    title: str, subtitle: str, nav: Sequence[tuple[str, str]], body: str, *, plotly_js: str | None
+) -> str:
+    """Return the complete HTML document."""
     links = "".join(f'<a href="#{esc(anchor)}">{esc(label)}</a>' for anchor, label in nav)
     script = f"<script>{plotly_js}</script>" if plotly_js else ""
     return (
@@ -149,6 +157,7 @@ def page(title: str, subtitle: str, nav: Sequence[tuple[str, str]], body: str, *
         '<meta name="viewport" content="width=device-width, initial-scale=1">'
         '<link rel="icon" href="data:,">'
         f"<title>{esc(title)}</title><style>{CSS}</style>{script}</head>\n"
-        f'<body><header class="top"><h1>{esc(title)}</h1><p>{subtitle}</p><nav class="toc">{links}</nav></header>\n'
+        f'<body><header class="top"><h1>{esc(title)}</h1><p>{subtitle}</p><nav '
+        f'class="toc">{links}</nav></header>\n'
         f"<main>{body}</main>\n<script>{VIEW_SCRIPT}</script></body></html>\n"
     )

@@ -49,7 +49,7 @@ def _link(match: re.Match[str]) -> str:
 
 
 def _split_row(line: str) -> list[str]:
-    """Cells of a pipe-table row (``\\|`` is a literal bar; bars inside backticks are kept)."""
+    r"""Return the cells of a pipe-table row (``\\|`` is a literal bar; bars inside backticks are kept)."""
     s = line.strip()
     if s.startswith("|"):
         s = s[1:]
@@ -74,14 +74,16 @@ def _split_row(line: str) -> list[str]:
     return cells
 
 
-def markdown_to_html(text: str) -> str:
+def markdown_to_html(text: str, *, heading_offset: int = 0) -> str:
     """Convert Markdown ``text`` to an HTML fragment (no ``<html>``/``<body>``).
 
     Args:
         text: Markdown source.
+        heading_offset: Added to every heading level (capped at 6), to nest a document in a page.
 
     Returns:
         HTML fragment; headings carry ``id`` slugs prefixed ``md-``.
+
     """
     lines = text.replace("\r\n", "\n").split("\n")
     out: list[str] = []
@@ -115,7 +117,7 @@ def markdown_to_html(text: str) -> str:
         heading = _HEADING.match(line)
         if heading:
             flush_para()
-            level = len(heading.group(1))
+            level = min(len(heading.group(1)) + heading_offset, 6)
             content = heading.group(2)
             slug = re.sub(r"[^a-z0-9]+", "-", content.lower()).strip("-") or "section"
             out.append(f'<h{level} id="md-{slug}">{_inline(content)}</h{level}>')
@@ -147,7 +149,8 @@ def markdown_to_html(text: str) -> str:
             while i < len(lines) and lines[i].lstrip().startswith(">"):
                 quote.append(lines[i].lstrip()[1:].lstrip())
                 i += 1
-            out.append(f"<blockquote>{markdown_to_html(chr(10).join(quote))}</blockquote>")
+            inner = markdown_to_html(chr(10).join(quote), heading_offset=heading_offset)
+            out.append(f"<blockquote>{inner}</blockquote>")
             continue
         if _ULIST.match(line) or _OLIST.match(line):
             flush_para()

@@ -77,6 +77,7 @@ def collect_provenance(**extra: Any) -> dict[str, Any]:
 
     Returns:
         JSON-serialisable mapping.
+
     """
     try:
         cores = len(os.sched_getaffinity(0))

@@ -1,4 +1,4 @@
-"""Sensitivity of the results to the two assumed constants: the thrust coefficient ``k`` and the ``C_f`` reading.
+"""Sensitivity of the results to the two assumed constants: the thrust coefficient ``k``, the ``C_f`` reading.
 
 Neither constant is given by the thesis (SPEC section 0 items 2 and 10, decisions
 6.1 and 6.8), so the report shows how much the conclusions move with them:
@@ -68,7 +68,9 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def _from_variants(title: str, out: ScenarioOutput, params: Sequence[str], note: str = "") -> SensitivityTable:
+def _from_variants(
+    title: str, out: ScenarioOutput, params: Sequence[str], note: str = ""
+) -> SensitivityTable:
     present = [m for m in _METRICS if any(m in met for met in out.metrics.values())]
     columns = ["variant", *params, *present]
     rows = []
@@ -80,7 +82,9 @@ def _from_variants(title: str, out: ScenarioOutput, params: Sequence[str], note:
     return SensitivityTable(title, out.name, columns, rows[:MAX_ROWS], note)
 
 
-def _table_with(outputs: Sequence[ScenarioOutput], names: Sequence[str], exclude: set[str]) -> list[ScenarioOutput]:
+def _table_with(
+    outputs: Sequence[ScenarioOutput], names: Sequence[str], exclude: set[str]
+) -> list[ScenarioOutput]:
     found = []
     for out in outputs:
         if out.name in exclude or out.table is None:
@@ -133,7 +137,14 @@ def cf_sensitivity(outputs: Sequence[ScenarioOutput]) -> list[SensitivityTable]:
     if len(readings) < 2:
         note = (
             f"Only reading {', '.join(sorted(readings))} was run; rerun a chapter 8 scenario with "
-            "--set plant.cf_formula=\"literal\" (reading A) to compare."
+            '--set plant.cf_formula="literal" (reading A) to compare.'
         )
-    return [SensitivityTable("C_f reading of the chapter 8 runs", "ch8-*", ["scenario", "variant", "cf_formula",
-                                                                              *metrics], rows[:MAX_ROWS], note)]
+    return [
+        SensitivityTable(
+            "C_f reading of the chapter 8 runs",
+            "ch8-*",
+            ["scenario", "variant", "cf_formula", *metrics],
+            rows[:MAX_ROWS],
+            note,
+        )
+    ]

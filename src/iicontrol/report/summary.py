@@ -33,7 +33,7 @@ MD_METRICS = (
 
 
 def key_metrics() -> tuple[str, ...]:
-    """The key metrics of the summaries (SPEC 6.9), without the status fields."""
+    """Return the key metrics of the summaries (SPEC 6.9), without the status fields."""
     from ..scenarios.runners import KEY_METRICS
 
     return tuple(k for k in KEY_METRICS if k not in LEAD_COLUMNS)
@@ -54,7 +54,9 @@ def rows_for(out: ScenarioOutput) -> list[dict[str, Any]]:
         rows.append(row)
     if not rows:
         row = {"scenario": out.name, "chapter": out.chapter, "variant": "", "status": "ok"}
-        row.update({k: out.summary[k] for k in keys if k in out.summary and not isinstance(out.summary[k], dict)})
+        row.update(
+            {k: out.summary[k] for k in keys if k in out.summary and not isinstance(out.summary[k], dict)}
+        )
         rows.append(row)
     return rows
 
@@ -75,6 +77,7 @@ def summary_rows(
             ``error`` row even if an older output directory exists. Scenarios in
             ``runs`` but not in ``outputs`` get an ``error`` row too. When given,
             only the scenarios it lists are summarised.
+
     """
     by_name = {o.name: o for o in outputs}
     names = list(runs) if runs is not None else [o.name for o in outputs]
@@ -157,8 +160,10 @@ def summary_markdown(
     lines = ["# iicontrol reproduction summary", ""]
     if provenance:
         lines += [
-            f"iicontrol {provenance.get('package_version', '?')}, commit `{provenance.get('git_commit', '?')}`, "
-            f"{provenance.get('created_utc', '')}; {provenance.get('cpu', '?')} ({provenance.get('cores', '?')} "
+            f"iicontrol {provenance.get('package_version', '?')}, commit "
+            f"`{provenance.get('git_commit', '?')}`, "
+            f"{provenance.get('created_utc', '')}; {provenance.get('cpu', '?')} "
+            f"({provenance.get('cores', '?')} "
             f"cores); total wall time {fmt_number(provenance.get('wall_s'))} s.",
             "",
         ]
@@ -173,7 +178,13 @@ def summary_markdown(
         cells = [str(row.get("scenario", "")), str(row.get("variant", "")), status]
         cells += [_md_cell(row.get(m)) for m in metrics]
         lines.append("| " + " | ".join(_md_cell(c) for c in cells) + " |")
-    lines += ["", "## Wall time per scenario", "", "| scenario | runs | status | wall_s | cached |", "|---|---|---|---|---|"]
+    lines += [
+        "",
+        "## Wall time per scenario",
+        "",
+        "| scenario | runs | status | wall_s | cached |",
+        "|---|---|---|---|---|",
+    ]
     seen: dict[str, list[Mapping[str, Any]]] = {}
     for row in rows:
         seen.setdefault(str(row.get("scenario")), []).append(row)
@@ -189,7 +200,10 @@ def summary_markdown(
         for c in claims:
             t0 = c.tunings[0].text if c.tunings else "—"
             t1 = c.tuning("matched").text if c.tuning("matched") is not None else "—"  # type: ignore[union-attr]
-            lines.append(f"| {_md_cell(c.text)} | {_md_cell(c.thesis)} | {c.verdict} | {_md_cell(t0)} | {_md_cell(t1)} |")
+            lines.append(
+                f"| {_md_cell(c.text)} | {_md_cell(c.thesis)} | {c.verdict} | {_md_cell(t0)} | "
+                f"{_md_cell(t1)} |"
+            )
     errors = [r for r in rows if r.get("status") == "error"]
     if errors:
         lines += ["", "## Errors", ""]

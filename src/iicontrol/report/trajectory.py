@@ -25,7 +25,7 @@ _COLUMNS = ("t", "x", "y", "z", "x_ref", "y_ref", "z_ref")
 
 
 def plotly_js() -> str | None:
-    """The plotly.js bundle as a string, or None when plotly is not installed."""
+    """Return the plotly.js bundle as a string, or None when plotly is not installed."""
     try:
         from plotly.offline import get_plotlyjs
     except ImportError:
@@ -42,7 +42,7 @@ def _decimate(values: np.ndarray, n: int) -> list[float | None]:
 
 
 def trajectory_figure(out: ScenarioOutput) -> dict[str, Any] | None:
-    """Plotly figure data (``data``, ``layout``) of a quadrotor scenario's paths, or None without time series."""
+    """Return plotly figure data (``data``, ``layout``) of a quadrotor scenario's paths (None: no series)."""
     if out.plant != "quadrotor":
         return None
     traces: list[dict[str, Any]] = []

@@ -79,6 +79,10 @@ class SimSection(Section):
     def _steps(self):
         if self.dt > self.duration:
             raise ValueError("dt must not exceed duration")
+        n_steps = round(self.duration / self.dt)
+        if abs(n_steps * self.dt - self.duration) > 1e-9 * max(1.0, self.duration):
+            # checked here, before any output directory is created (the kernel checks it again)
+            raise ValueError(f"duration {self.duration} must be a whole number of steps dt = {self.dt}")
         return self
 
 

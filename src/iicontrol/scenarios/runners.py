@@ -112,7 +112,7 @@ PROGRESS_HOOK: Any = None
 
 
 def progress_bar(enabled: bool, description: str, total: int):
-    """A rich progress bar (transient), the reproduce bar's adapter (:data:`PROGRESS_HOOK`), or a no-op."""
+    """Return a rich progress bar (transient), the reproduce bar's adapter (:data:`PROGRESS_HOOK`), or a no-op."""
     if PROGRESS_HOOK is not None:
         return PROGRESS_HOOK(description, total)
     if not enabled:

@@ -74,7 +74,11 @@ GAUSS_CLIP = 3.0  # |w| <= 3 in the bounded Gaussian process (SPEC section 2, sc
 
 def _extra_positive(cfg, key: str, default: float) -> float:
     value = cfg.extra.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (value > 0 and math.isfinite(value)):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not (value > 0 and math.isfinite(value))
+    ):
         raise ConfigError(f"extra.{key}: must be a finite number > 0, got {value!r}")
     return float(value)
 
@@ -102,7 +106,7 @@ def parameter_interval(cfg, name: str) -> tuple[float, float]:
 
 
 def l1_condition_for(cfg, *, rho: float | None = None, omega_max: float | None = None) -> dict[str, Any]:
-    """The quadrotor L1 design condition ``‖G‖_L1 L < 1`` for the gains of ``cfg`` (SPEC 3.9, F16).
+    """Evaluate the quadrotor L1 design condition ``‖G‖_L1 L < 1`` for the gains of ``cfg`` (SPEC 3.9, F16).
 
     Args:
         cfg: Validated quadrotor configuration (any controller; the L1 gains are read).
@@ -113,6 +117,7 @@ def l1_condition_for(cfg, *, rho: float | None = None, omega_max: float | None =
         The dict of :func:`~iicontrol.adaptive.l1_norm.quadrotor_l1_condition` for the
         axis pole ``a`` that gives the largest product (all equal in the shipped scenario),
         plus ``a``, ``k``, ``k_r_interval`` and ``I_R_interval``.
+
     """
     from ..adaptive.l1_norm import quadrotor_l1_condition
 
@@ -138,7 +143,7 @@ def _rms(values: np.ndarray) -> float:
 
 
 def adaptive_metrics(result, cfg) -> dict[str, Any]:
-    """The chapter 7 metrics of one run (see the module docstring); needs the run's time series."""
+    """Compute the chapter 7 metrics of one run (module docstring); needs the run's time series."""
     ctrl = cfg.inner.controller
     cols = result.columns
     out: dict[str, Any] = {}
@@ -157,7 +162,10 @@ def adaptive_metrics(result, cfg) -> dict[str, Any]:
     if ctrl == "l1-adaptive":
         cond = l1_condition_for(cfg)
         out["l1_condition"] = cond["product"]
-        check = {k: cond[k] for k in ("norm", "norms", "bandwidths", "L", "rho", "Omega_max", "a", "k", "satisfied")}
+        check = {
+            k: cond[k]
+            for k in ("norm", "norms", "bandwidths", "L", "rho", "Omega_max", "a", "k", "satisfied")
+        }
         check.update(k_r_interval=cond["k_r_interval"], I_R_interval=cond["I_R_interval"])
         if all(c in cols for c in ("p", "q", "r", "Omega")) and len(cols["p"]):
             rate_max = float(max(np.nanmax(np.abs(cols[c])) for c in ("p", "q", "r")))
@@ -188,7 +196,8 @@ def gamma_sensitivity(request: RunRequest, results: dict[str, Any]) -> list[dict
     base = scn.validate("l1-adaptive", request.overrides)
     gammas = base.extra.get("l1_gamma_sweep", [1e3, 1e4, 1e5, 1e6])
     if not isinstance(gammas, list) or any(
-        isinstance(g, bool) or not isinstance(g, (int, float)) or not (g > 0 and math.isfinite(g)) for g in gammas
+        isinstance(g, bool) or not isinstance(g, (int, float)) or not (g > 0 and math.isfinite(g))
+        for g in gammas
     ):
         raise ConfigError(f"extra.l1_gamma_sweep: must be a list of finite numbers > 0, got {gammas!r}")
     if not gammas:
@@ -213,8 +222,10 @@ def gamma_sensitivity(request: RunRequest, results: dict[str, Any]) -> list[dict
     return rows
 
 
-def smoothness_claim(results: dict[str, Any], sensitivity: list[dict[str, Any]] | None = None) -> dict[str, Any] | None:
-    """``claims`` entry for "L1 is smoother", from ``tv_tau`` (and ``effort_tau``) of the variant pairs run."""
+def smoothness_claim(
+    results: dict[str, Any], sensitivity: list[dict[str, Any]] | None = None
+) -> dict[str, Any] | None:
+    """Build the ``claims`` entry for "L1 is smoother" from ``tv_tau`` of the variant pairs run."""
     comparisons = []
     for ii_name, l1_name, label in SMOOTHNESS_PAIRS:
         if ii_name not in results or l1_name not in results:
@@ -247,16 +258,29 @@ def smoothness_claim(results: dict[str, Any], sensitivity: list[dict[str, Any]] 
         "comparisons": comparisons,
         "verdict": verdict,
     }
+    entry["verdict_at_shipped_tuning"] = verdict
     if sensitivity:
         entry["sensitivity_Gamma"] = sensitivity
         flips = [r["Gamma"] for r in sensitivity if not r["smoother_than_ii_adaptive"]]
+        holds = [r["Gamma"] for r in sensitivity if r["smoother_than_ii_adaptive"]]
+        if flips and verdict == "confirmed":
+            entry["verdict"] = "depends on tuning"
+        elif holds and verdict == "refuted":
+            entry["verdict"] = "depends on tuning"
         entry["note"] = (
-            f"With the L1 adaptation gain raised to Gamma = {min(flips):g} the L1 torque is rougher than the "
-            "I&I adaptive torque: the verdict holds for the shipped Gamma, not for every tuning."
+            f"L1's torque is rougher than I&I adaptive's at Gamma = {flips} (shipped Gamma = "
+            f"{sensitivity_gamma_shipped(results):g}): a large adaptation gain passes the fast content of "
+            "sigma_hat through C(s) into the torque."
             if flips
             else "L1 stays smoother over the whole Gamma sweep."
         )
     return entry
+
+
+def sensitivity_gamma_shipped(results: dict[str, Any]) -> float:
+    """Return the adaptation gain Γ of the ``l1-adaptive`` run (NaN when absent)."""
+    res = results.get("l1-adaptive")
+    return float(res.config["inner"]["Gamma"]) if res is not None else math.nan
 
 
 @register_runner("adaptive")
@@ -285,7 +309,7 @@ def run_adaptive(request: RunRequest) -> ScenarioOutcome:
         for key in ("tau_max", "estimates_final", "true_final", "pred_err_max"):
             if key in res.metrics:
                 extra.setdefault("adaptive", {}).setdefault(name, {})[key] = res.metrics[key]
-    extra["wall_seconds"] = time.perf_counter() - start
+    extra["compute_seconds"] = time.perf_counter() - start
     summary = summarise(scn.name, results, extra)
     write_variant_outputs(request, results, summary, scn.name)
     return ScenarioOutcome(scn.name, results=results, summary=summary, out=request.out)

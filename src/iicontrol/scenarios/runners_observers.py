@@ -52,7 +52,8 @@ CLAIM_TEXT = (
 def _number_list(extra: dict[str, Any], key: str, default: list[float]) -> list[float]:
     value = extra.get(key, default)
     if not isinstance(value, list) or any(
-        isinstance(v, bool) or not isinstance(v, (int, float)) or not (v > 0 and math.isfinite(v)) for v in value
+        isinstance(v, bool) or not isinstance(v, (int, float)) or not (v > 0 and math.isfinite(v))
+        for v in value
     ):
         raise ConfigError(f"extra.{key}: must be a list of finite numbers > 0, got {value!r}")
     return [float(v) for v in value]
@@ -60,7 +61,11 @@ def _number_list(extra: dict[str, Any], key: str, default: list[float]) -> list[
 
 def _positive(extra: dict[str, Any], key: str, default: float, minimum: float = 0.0) -> float:
     value = extra.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (value > minimum and math.isfinite(value)):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not (value > minimum and math.isfinite(value))
+    ):
         raise ConfigError(f"extra.{key}: must be a finite number > {minimum:g}, got {value!r}")
     return float(value)
 
@@ -82,7 +87,9 @@ def decay_rate(cfg) -> float:
         return min(cfg.observer.lambda_) + observer_kappa(cfg)
     if cfg.observer.kind == "luenberger":
         return min(cfg.observer.poles)
-    raise ConfigError(f"observer.kind: the observers runner needs 'ii' or 'luenberger', got {cfg.observer.kind!r}")
+    raise ConfigError(
+        f"observer.kind: the observers runner needs 'ii' or 'luenberger', got {cfg.observer.kind!r}"
+    )
 
 
 def _error_stats(metrics: dict[str, Any]) -> dict[str, list[float]]:
@@ -95,7 +102,7 @@ def _mean_std(metrics: dict[str, Any]) -> float:
 
 
 def sweep_configs(scn, request: RunRequest, base_ii, base_lu) -> tuple[list[Any], list[dict[str, Any]]]:
-    """Configurations and row descriptions of the trade-off sweep (I&I λ grid, Luenberger pole pairs).
+    """Build the configurations and row descriptions of the trade-off sweep (λ grid, pole pairs).
 
     Args:
         scn: The loaded scenario.
@@ -105,6 +112,7 @@ def sweep_configs(scn, request: RunRequest, base_ii, base_lu) -> tuple[list[Any]
 
     Returns:
         ``(configs, rows)``: one validated configuration and one row dict per element.
+
     """
     extra = base_ii.extra
     ratio = _positive(extra, "pole_ratio", 1.5, minimum=1.0)
@@ -120,7 +128,9 @@ def sweep_configs(scn, request: RunRequest, base_ii, base_lu) -> tuple[list[Any]
         configs.append(scn.validate(II_VARIANT, {**request.overrides, "observer.lambda": lam}))
         rows.append({"observer": "I&I", "lambda": lam, "p1": math.nan, "p2": math.nan})
     for p in slow:
-        configs.append(scn.validate(LUENBERGER_VARIANT, {**request.overrides, "observer.poles": [p, ratio * p]}))
+        configs.append(
+            scn.validate(LUENBERGER_VARIANT, {**request.overrides, "observer.poles": [p, ratio * p]})
+        )
         rows.append({"observer": "Luenberger", "lambda": math.nan, "p1": p, "p2": ratio * p})
     return configs, rows
 
@@ -162,12 +172,13 @@ def matched_poles(base_ii, ratio: float) -> list[float]:
 
 
 def claims_entry(thesis: dict[str, Any], matched: dict[str, Any], tradeoff: Any) -> dict[str, Any]:
-    """The ``claims`` entry of ``summary.json`` for the chapter 6 variance claim.
+    """Build the ``claims`` entry of ``summary.json`` for the chapter 6 variance claim.
 
     Args:
         thesis: ``{"ii": metrics, "luenberger": metrics, "luenberger_poles": [...], "lambda": λ}``.
         matched: Same keys at matched tuning.
         tradeoff: The sweep table (for the count of matched decay times at which I&I wins).
+
     """
     holds_thesis = _claim_holds(thesis["ii"], thesis["luenberger"])
     holds_matched = _claim_holds(matched["ii"], matched["luenberger"])
@@ -208,10 +219,10 @@ def claims_entry(thesis: dict[str, Any], matched: dict[str, Any], tradeoff: Any)
         "sweep_matched_decay_times": {"pairs": pairs, "ii_smaller": wins},
         "verdict": verdict,
         "note": (
-            "The I&I estimate has direct feedthrough of the measurement (y -> zeta_hat = lambda s/(s + lambda + "
-            "kappa)), so its error std is about lambda*sigma whatever the sensor rate; the Luenberger velocity "
-            "estimate is strictly proper and its error std scales with the square root of the sample period "
-            "(SPEC chapter 6 errata)."
+            "The I&I estimate has direct feedthrough of the measurement (y -> zeta_hat = "
+            "lambda s/(s + lambda + kappa)), so its error std is about lambda*sigma whatever the sensor "
+            "rate; the Luenberger velocity estimate is strictly proper and its error std scales with the "
+            "square root of the sample period (SPEC chapter 6 errata)."
         ),
     }
 
@@ -244,7 +255,9 @@ def run_observers(request: RunRequest) -> ScenarioOutcome:
     for name, cfg in configs.items():
         decay_rate(cfg)  # rejects observer.kind = none
         del name
-    full = II_VARIANT in configs and LUENBERGER_VARIANT in configs and bool(request.options.get("compare", True))
+    full = (
+        II_VARIANT in configs and LUENBERGER_VARIANT in configs and bool(request.options.get("compare", True))
+    )
     if request.out is not None:
         ensure_writable_parent(Path(request.out))
     results = simulate_configs(request, configs)
@@ -280,13 +293,17 @@ def run_observers(request: RunRequest) -> ScenarioOutcome:
         tables = {"errors": table, "tradeoff": tradeoff}
         extra = {
             "error_table": table.to_dict(orient="records"),
-            "matched_tuning": {"luenberger_poles": poles, "pole_ratio": ratio, **_error_stats(matched_metrics)},
-            "tradeoff": tradeoff[["observer", "lambda", "p1", "p2", "decay_time", "vel_err_std", "status"]].to_dict(
-                orient="records"
-            ),
+            "matched_tuning": {
+                "luenberger_poles": poles,
+                "pole_ratio": ratio,
+                **_error_stats(matched_metrics),
+            },
+            "tradeoff": tradeoff[
+                ["observer", "lambda", "p1", "p2", "decay_time", "vel_err_std", "status"]
+            ].to_dict(orient="records"),
             "claims": [claims_entry(thesis, matched, tradeoff)],
         }
-    extra["wall_seconds"] = time.perf_counter() - start
+    extra["compute_seconds"] = time.perf_counter() - start
     summary = summarise(scn.name, results, extra)
     if request.out is not None:
         from ..plots.maps import tradeoff as tradeoff_figure
@@ -298,11 +315,11 @@ def run_observers(request: RunRequest) -> ScenarioOutcome:
             if tables:
                 _write_table(tmp / "table.parquet", tables["errors"])
                 _write_table(tmp / "tradeoff.parquet", tables["tradeoff"])
-                tradeoff_figure(
-                    tables["tradeoff"], tmp / "figures" / "tradeoff",
-                    f"{scn.name}: velocity-error std vs error-decay time (sigma = "
-                    f"{configs[II_VARIANT].sensor.position_sigma:g} m at {configs[II_VARIANT].sensor.rate:g} Hz)",
-                )  # fmt: skip
-            summary["wall_seconds"] = time.perf_counter() - start
+                sensor = configs[II_VARIANT].sensor
+                title = (
+                    f"{scn.name}: velocity-error std vs error-decay time "
+                    f"(sigma = {sensor.position_sigma:g} m at {sensor.rate:g} Hz)"
+                )
+                tradeoff_figure(tables["tradeoff"], tmp / "figures" / "tradeoff", title)
             write_json(tmp / "summary.json", summary)
     return ScenarioOutcome(scn.name, results=results, tables=tables, summary=summary, out=request.out)

@@ -120,3 +120,58 @@ def uniform_disturbance(times: np.ndarray, seed: int, bound, hold: float) -> np.
         for a in range(3):
             out[i, a] = bound[a] * (2.0 * uniform01(seed, KEY_DISTURBANCE, a, k) - 1.0)
     return out
+
+
+def uncertain_parameter(
+    times: np.ndarray,
+    nominal: float,
+    *,
+    kind: str = "sine",
+    amplitude: float = 0.0,
+    frequency: float = 0.0,
+    phase: float = 0.0,
+    relative: bool = True,
+    interval: float = 1.0,
+    tau: float = 0.2,
+    seed: int = 0,
+    name: str = "k_r",
+) -> np.ndarray:
+    """Return the true value of a plant parameter over ``times``, as the plant sees it (numpy helper).
+
+    The same signal as ``[uncertainty.<name>]`` gives inside the compiled closed loop
+    (:func:`iicontrol.quadrotor.closed_loop.true_parameters`): ``kind`` ``sine``
+    (``A sin(ω t + φ)``), ``gauss`` (bounded Gaussian process of stream
+    ``"uncertainty.<name>"``), ``offset`` (constant ``A``) or ``none``; a relative
+    variation gives ``p0 (1 + v)``, an absolute one ``p0 + v``.
+
+    Args:
+        times: Times, s, shape (n,).
+        nominal: Nominal value ``p0`` (SI).
+        kind: ``none``, ``sine``, ``gauss`` or ``offset``.
+        amplitude: ``A`` (relative, or in the parameter's unit when ``relative`` is false).
+        frequency: ω of ``sine``, rad/s.
+        phase: φ of ``sine``, rad.
+        relative: Relative (``p0 (1 + v)``) or absolute (``p0 + v``) variation.
+        interval: ``gauss`` resampling interval, s.
+        tau: ``gauss`` low-pass time constant, s.
+        seed: Element seed (SPEC 6.10).
+        name: Plant parameter name (selects the random stream).
+
+    Returns:
+        The parameter's true values, shape (n,).
+
+    """
+    t = np.asarray(times, dtype=np.float64)
+    if kind == "none":
+        v = np.zeros_like(t)
+    elif kind == "sine":
+        v = amplitude * np.sin(frequency * t + phase)
+    elif kind == "gauss":
+        v = gauss_process(t, seed, f"uncertainty.{name}", amplitude, interval, tau)
+    elif kind == "offset":
+        v = np.full_like(t, amplitude)
+    else:
+        from ..errors import ConfigError
+
+        raise ConfigError(f"kind: unknown uncertainty kind {kind!r}; allowed: none, sine, gauss, offset")
+    return nominal * (1.0 + v) if relative else nominal + v

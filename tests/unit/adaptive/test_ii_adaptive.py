@@ -65,7 +65,8 @@ def test_f14_lyapunov_identity_and_monotone_v(make_short_config, target):
     released = V[0] - V[-1]
     dissipated = 2.0 * np.trapezoid(diss, res["t"])
     assert released > 0.1 * V[0]
-    assert released == pytest.approx(dissipated, rel=5e-4)  # trapezoid rule, dt = 1e-3 (SPEC: 2.831787 vs 2.831735)
+    # trapezoid rule at dt = 1e-3 (SPEC F14: 2.831787 vs 2.831735)
+    assert released == pytest.approx(dissipated, rel=5e-4)
     assert np.all(np.diff(V) <= 1e-12 * V[0])
 
 
@@ -93,7 +94,8 @@ def test_estimates_converge_to_constant_true_parameters_under_persistent_excitat
 
 
 def test_thesis_literal_rate_target_stays_selectable_and_tracks(make_short_config):
-    res = simulate([make_short_config(30.0, **{"inner.controller": "ii-adaptive", "inner.target": "rate"})])[0]
+    cfg = make_short_config(30.0, **{"inner.controller": "ii-adaptive", "inner.target": "rate"})
+    res = simulate([cfg])[0]
     assert res.status == "ok"
     assert res.metrics["pos_err_max_20_30"] < 0.05
 

@@ -70,7 +70,13 @@ def test_l1_condition_uses_the_uncertainty_intervals_of_the_scenario():
     np.testing.assert_allclose(cond["k_r_interval"], [0.105 * 0.4, 0.105 * 1.6])
     np.testing.assert_allclose(cond["I_R_interval"], [3.36e-5 * 0.4, 3.36e-5 * 1.6])
     ref = quadrotor_l1_condition(
-        a=20.0, k=2.0, inertia=tuple(INERTIA), k_r=(0.042, 0.168), I_R=(1.344e-5, 5.376e-5), rho=3.0, Omega_max=400.0
+        a=20.0,
+        k=2.0,
+        inertia=tuple(INERTIA),
+        k_r=(0.042, 0.168),
+        I_R=(1.344e-5, 5.376e-5),
+        rho=3.0,
+        Omega_max=400.0,
     )
     assert cond["product"] == pytest.approx(ref["product"])
     assert cond["satisfied"] and cond["product"] < 1.0
@@ -122,7 +128,9 @@ def test_predictor_error_shrinks_as_gamma_grows_in_closed_loop():
     scn = load_scenario("ch7-adaptive")
     fixed = {"uncertainty.k_r.kind": "none", "uncertainty.I_R.kind": "none", "disturbance.kind": "none"}
     gammas = (1e3, 1e4, 1e5)
-    runs = simulate([scn.validate("l1-adaptive", {**fixed, "sim.duration": 10.0, "inner.Gamma": g}) for g in gammas])
+    runs = simulate(
+        [scn.validate("l1-adaptive", {**fixed, "sim.duration": 10.0, "inner.Gamma": g}) for g in gammas]
+    )
     errors = []
     for res in runs:
         assert res.status == "ok"
@@ -146,13 +154,17 @@ finite = st.floats(-100, 100, allow_nan=False, allow_infinity=False)
     direction=st.lists(st.floats(-1, 1), min_size=3, max_size=3),
 )
 def test_f17_compiled_three_vector_projection(theta, y, theta_max, eps, frac, direction):
-    """project3 (used by the closed loop) equals the reference operator and satisfies (θ−θ*)ᵀ(Proj − y) ≤ 0."""
+    """project3 (closed loop) equals the reference operator and satisfies (θ−θ*)ᵀ(Proj − y) ≤ 0."""
     got = np.array(project3(*theta, *y, theta_max, eps))
-    np.testing.assert_allclose(got, projection(np.array(theta), np.array(y), theta_max, eps), rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(
+        got, projection(np.array(theta), np.array(y), theta_max, eps), rtol=1e-9, atol=1e-9
+    )
     d = np.array(direction)
     d = d / np.linalg.norm(d) if np.linalg.norm(d) > 0 else np.array([0.0, 0.0, 1.0])
     theta_star = d * frac * theta_max / math.sqrt(1.0 + eps)
-    assert (np.array(theta) - theta_star) @ (got - np.array(y)) <= 1e-9 * (1 + np.abs(theta).sum() * np.abs(y).sum())
+    assert (np.array(theta) - theta_star) @ (got - np.array(y)) <= 1e-9 * (
+        1 + np.abs(theta).sum() * np.abs(y).sum()
+    )
 
 
 def test_estimates_stay_in_their_sets_in_closed_loop():
@@ -167,7 +179,7 @@ def test_estimates_stay_in_their_sets_in_closed_loop():
     assert sigma.max() > smax / math.sqrt(1.1)  # the boundary layer was reached: projection acted
 
 
-# ------------------------------------------------------------------------------------------ step size (SPEC 6.6)
+# ------------------------------------------------------------------------------------- step size (SPEC 6.6)
 def test_l1_scenario_step_size_convergence():
     """SPEC 6.6: L1 at dt = 1e-4 unless a larger step gives the same metrics within 1 %: dt = 1e-3 does."""
     scn = load_scenario("ch7-adaptive")

@@ -174,3 +174,23 @@ def test_bad_arguments_raise_config_errors():
         closed_loop_system(make_config(), outputs=("x", "altitude"))
     with pytest.raises(ConfigError, match="sim.control: closed_loop_system needs 'continuous'"):
         closed_loop_system(make_config(sim__control="sampled"))
+
+
+def test_interop_imports_without_gymnasium_and_imports_python_control_lazily():
+    """``import iicontrol.interop[.control]`` pulls in neither library; gym_env says what is missing."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; sys.modules['gymnasium'] = None\n"  # as if Gymnasium were not installed
+        "import iicontrol, iicontrol.interop, iicontrol.interop.control, iicontrol.api\n"
+        "assert 'control' not in sys.modules, 'python-control imported eagerly'\n"
+        "try:\n"
+        "    import iicontrol.interop.gym_env\n"
+        "except ImportError as exc:\n"
+        "    print(exc)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True
+    )
+    assert "needs Gymnasium: pip install 'iicontrol[gym]'" in out.stdout

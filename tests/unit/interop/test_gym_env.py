@@ -202,6 +202,16 @@ def test_bad_arguments_raise_config_errors(kwargs, match):
         QuadrotorTrackEnv(**kwargs)
 
 
+def test_config_may_be_a_mapping_validated_like_a_scenario_file():
+    env = QuadrotorTrackEnv(config={"reference": {"kind": "setpoint", "position": [0.0, 0.0, 2.0]}})
+    _, info = env.reset(seed=0)
+    np.testing.assert_allclose(info["reference"], [0.0, 0.0, 2.0])
+    with pytest.raises(ConfigError, match="reference.kind"):
+        QuadrotorTrackEnv(config={"reference": {"kind": "lemniscate"}})
+    with pytest.raises(ConfigError, match="config: expected a QuadrotorConfig or a mapping, got int"):
+        QuadrotorTrackEnv(config=3)
+
+
 def test_bad_reset_state_raises():
     env = QuadrotorTrackEnv()
     with pytest.raises(ConfigError, match="options.state: must be 12 finite numbers"):

@@ -34,7 +34,9 @@ def _u_bar(t: float) -> np.ndarray:
     return np.array([0.7 * np.sin(1.3 * t), -0.4 + 0.2 * np.cos(0.7 * t), 0.3 * np.sin(2.1 * t + 0.4)])
 
 
-@pytest.mark.parametrize(("p1", "p2", "l1", "l2"), [(8.0, 12.0, 18.1731, 62.7992), (6.8269, 10.2404, None, None)])
+@pytest.mark.parametrize(
+    ("p1", "p2", "l1", "l2"), [(8.0, 12.0, 18.1731, 62.7992), (6.8269, 10.2404, None, None)]
+)
 def test_f13_closed_form_gains_place_the_poles(p1, p2, l1, l2):
     g1, g2 = luenberger_gains(p1, p2, KAPPA)
     if l1 is not None:

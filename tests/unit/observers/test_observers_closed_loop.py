@@ -107,8 +107,8 @@ def test_f12_bias_under_a_drag_mismatch_in_a_constant_climb(make_short_config):
     cfg = make_short_config(
         25.0,
         **{
-            "observer.kind": "ii", "observer.k_t": k_t_obs, "reference.radius": 0.0, "reference.climb_rate": v_z,
-            "initial.position": [0.0, 0.0, 0.0],
+            "observer.kind": "ii", "observer.k_t": k_t_obs, "reference.radius": 0.0,
+            "reference.climb_rate": v_z, "initial.position": [0.0, 0.0, 0.0],
         },
     )  # fmt: skip
     res = simulate([cfg])[0]

@@ -40,7 +40,9 @@ def test_extracted_attitude_points_the_thrust_along_u_prime(make_short_config):
         phi_d, theta_d = extract_attitude(*u, psi_d)
         axis = model.rotation_matrix(phi_d, theta_d, psi_d) @ np.array([0.0, 0.0, 1.0])
         np.testing.assert_allclose(axis, u / np.linalg.norm(u), atol=1e-12)
-        assert thrust_command(prm, phi_d, theta_d, psi_d, *u) == pytest.approx(m * np.linalg.norm(u), rel=1e-12)
+        assert thrust_command(prm, phi_d, theta_d, psi_d, *u) == pytest.approx(
+            m * np.linalg.norm(u), rel=1e-12
+        )
 
 
 def test_hover_command_is_level_with_weight_thrust(make_short_config):
@@ -75,7 +77,8 @@ class StraightLine:
 def test_steady_level_flight_pitch_and_thrust(make_short_config, speed):
     """F3: tan θd = κ v_x / g, u_T = m sqrt(g² + (κ v_x)²); v_x = 0.5: θd = 5.325°, u_T = 5.1181 N."""
     cfg = make_short_config(
-        2.0, **{"inner.controller": "ideal", "initial.position": [0, 0, 1.0], "initial.velocity": [speed, 0, 0]}
+        2.0,
+        **{"inner.controller": "ideal", "initial.position": [0, 0, 1.0], "initial.velocity": [speed, 0, 0]},
     )
     res = simulate(cfg, trajectory=StraightLine(speed))
     assert res.status == "ok"
@@ -126,7 +129,12 @@ def test_ii_attitude_error_follows_the_target_dynamics(make_short_config, mu, ga
         3.0,
         **{"inner.attitude_reference": "analytic", "inner.att_offset": offset.tolist()},
         **{"inner.att_amplitude": amp.tolist(), "inner.att_frequency": freq.tolist()},
-        **{"inner.att_phase": phase.tolist(), "inner.att_thrust": 5.096, "inner.mu": mu, "inner.gamma": gamma},
+        **{
+            "inner.att_phase": phase.tolist(),
+            "inner.att_thrust": 5.096,
+            "inner.mu": mu,
+            "inner.gamma": gamma,
+        },
         **{"initial.attitude": eta0.tolist(), "initial.body_rates": nu0.tolist()},
     )
     res = simulate(cfg)
@@ -176,7 +184,9 @@ def test_backstepping_lyapunov_identities_hold_pointwise(make_short_config, seed
     """F9: Z̄̇1 = −Γ1 Z̄1 + J2 Z2 and V̇2 = −Z̄1ᵀΓ1Z̄1 − Z2ᵀΓ2Z2 at random states, with the J2 of (5.29)/(5.32)."""
     rng = np.random.default_rng(100 + seed)
     g1, g2, tt = rng.uniform(1, 30, 3), rng.uniform(1, 30, 3), rng.uniform(5, 80, 3)
-    cfg = make_short_config(**{"inner.Gamma1": g1.tolist(), "inner.Gamma2": g2.tolist(), "inner.T": tt.tolist()})
+    cfg = make_short_config(
+        **{"inner.Gamma1": g1.tolist(), "inner.Gamma2": g2.tolist(), "inner.T": tt.tolist()}
+    )
     prm = build_element(cfg)[1]
     p = cfg.plant
     inertia = np.array([p.I_x, p.I_y, p.I_z])
@@ -184,7 +194,9 @@ def test_backstepping_lyapunov_identities_hold_pointwise(make_short_config, seed
         eta = rng.uniform(-1, 1, 3) * (1.0, 1.2, 3.0)
         nu, eta_d, eta_d_dot, nu_d, eps = (rng.normal(size=3) for _ in range(5))
         omega = rng.uniform(-400, 400)
-        tau0, nu_d_dot, eps_dot = (np.array(v) for v in backstepping_torque(prm, eta, nu, eta_d, eta_d_dot, nu_d, eps))
+        tau0, nu_d_dot, eps_dot = (
+            np.array(v) for v in backstepping_torque(prm, eta, nu, eta_d, eta_d_dot, nu_d, eps)
+        )
         tau = tau0 + p.I_R * omega * np.array([nu[1], -nu[0], 0.0])  # gyroscopic term added by the loop
         drift = np.array(model.rotational_drift(*nu, omega, p.I_x, p.I_y, p.I_z, p.I_R, p.k_r))
         nu_dot = drift + tau / inertia
@@ -194,7 +206,9 @@ def test_backstepping_lyapunov_identities_hold_pointwise(make_short_config, seed
         z2 = nu - nu_d
         z1bar_dot = (j2 @ nu - eta_d_dot) - eps_dot
         z2_dot = nu_dot - nu_d_dot
-        np.testing.assert_allclose(z1bar_dot, -g1 * z1bar + j2 @ z2, atol=1e-12 * (1 + np.abs(z1bar_dot).max()))
+        np.testing.assert_allclose(
+            z1bar_dot, -g1 * z1bar + j2 @ z2, atol=1e-12 * (1 + np.abs(z1bar_dot).max())
+        )
         v_dot = z1bar @ z1bar_dot + z2 @ z2_dot
         target = -(z1bar * g1) @ z1bar - (z2 * g2) @ z2
         assert v_dot == pytest.approx(target, rel=1e-10, abs=1e-10)

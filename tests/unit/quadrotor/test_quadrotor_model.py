@@ -1,4 +1,4 @@
-"""Physics of the quadrotor model (SPEC 3.1, F1, F2): equilibria, closed forms, invariants, rotations, mixer."""
+"""Physics of the quadrotor model (SPEC 3.1, F1, F2): equilibria, closed forms, invariants, mixer."""
 
 from __future__ import annotations
 
@@ -159,10 +159,14 @@ def test_euler_rate_matrix_inverse_determinant_and_derivative(eta):
     j2 = model.euler_rate_matrix(phi, theta)
     assert np.linalg.det(j2) == pytest.approx(1.0 / math.cos(theta), rel=1e-12)
     np.testing.assert_allclose(model.body_rates_from_euler_rates(phi, theta, *(j2 @ a)), a, atol=1e-12)
-    np.testing.assert_allclose(j2 @ np.array(model.body_rates_from_euler_rates(phi, theta, *a)), a, atol=1e-12)
+    np.testing.assert_allclose(
+        j2 @ np.array(model.body_rates_from_euler_rates(phi, theta, *a)), a, atol=1e-12
+    )
     np.testing.assert_allclose(model.euler_rate_matrix_transpose_times(phi, theta, *a), j2.T @ a, atol=1e-12)
     # J̇2 ν2 along (φ̇, θ̇) against a finite difference of J2
-    j2dot = derivative_5pt(lambda h: model.euler_rate_matrix(phi + h * rates[0], theta + h * rates[1]), h=1e-4)
+    j2dot = derivative_5pt(
+        lambda h: model.euler_rate_matrix(phi + h * rates[0], theta + h * rates[1]), h=1e-4
+    )
     scale = max(1.0, np.abs(j2dot).max())
     np.testing.assert_allclose(
         model.euler_rate_matrix_dot_times(phi, theta, rates[0], rates[1], *nu), j2dot @ nu, atol=1e-8 * scale
@@ -197,7 +201,10 @@ def test_quaternion_and_euler_plants_agree_to_integration_accuracy(make_short_co
     start["initial.body_rates"] = [0.2, -0.1, 0.02]
     diffs = []
     for dt in (2e-3, 1e-3):
-        runs = [make_short_config(2.0, **start, **{"plant.attitude": a, "sim.dt": dt}) for a in ("euler", "quaternion")]
+        runs = [
+            make_short_config(2.0, **start, **{"plant.attitude": a, "sim.dt": dt})
+            for a in ("euler", "quaternion")
+        ]
         euler, quat = simulate(runs)
         assert euler.status == quat.status == "ok"
         assert euler.metrics["clipped_steps"] == 0
@@ -206,19 +213,41 @@ def test_quaternion_and_euler_plants_agree_to_integration_accuracy(make_short_co
     assert diffs[0] / diffs[1] > 8  # the difference is RK4 error: it shrinks like dt⁴
 
 
+@pytest.mark.parametrize(("yaw0", "yaw_ref"), [(3.1, 3.2), (-3.1, -3.2), (6.2, 6.35)])
+def test_quaternion_plant_keeps_yaw_continuous_across_pi(make_short_config, yaw0, yaw_ref):
+    """A yaw reference beyond ±π: the quaternion's angles are unwrapped, so both plant models still agree."""
+    runs = [
+        make_short_config(
+            2.0,
+            **{"plant.attitude": a, "reference.kind": "setpoint", "reference.position": [1.0, 0.0, 0.0]},
+            **{"reference.yaw": yaw_ref, "initial.attitude": [0.0, 0.0, yaw0]},
+        )  # fmt: skip
+        for a in ("euler", "quaternion")
+    ]
+    euler, quat = simulate(runs)
+    assert euler.status == quat.status == "ok"
+    for name in ("phi", "theta", "psi", "x", "y", "z", "tau_r"):
+        np.testing.assert_allclose(quat[name], euler[name], atol=1e-9, err_msg=name)
+    assert quat["psi"][-1] == pytest.approx(yaw_ref, abs=1e-3)
+
+
 # --------------------------------------------------------------------------- mixer (4.15)
 def test_mixer_inverse_is_the_inverse():
     rng = np.random.default_rng(RNG_SEED)
     for f in rng.uniform(-2, 3, size=(20, 4)):
-        np.testing.assert_allclose(model.mixer_inverse(*model.mixer(*f, P0.l, P0.d_y), P0.l, P0.d_y), f, atol=1e-12)
+        np.testing.assert_allclose(
+            model.mixer_inverse(*model.mixer(*f, P0.l, P0.d_y), P0.l, P0.d_y), f, atol=1e-12
+        )
     for u in rng.uniform(-1, 6, size=(20, 4)):
-        np.testing.assert_allclose(model.mixer(*model.mixer_inverse(*u, P0.l, P0.d_y), P0.l, P0.d_y), u, atol=1e-12)
+        np.testing.assert_allclose(
+            model.mixer(*model.mixer_inverse(*u, P0.l, P0.d_y), P0.l, P0.d_y), u, atol=1e-12
+        )
     mix = np.column_stack([model.mixer(*e, P0.l, P0.d_y) for e in np.eye(4)])
     assert np.linalg.det(mix) == pytest.approx(-8 * P0.d_y * P0.l**2, rel=1e-12)
 
 
 def test_mixer_spec_example_and_literal_table_value():
-    """SPEC erratum 2: τ = (0.05, −0.05, 0.01) N m, u_T = mg: d_y = c_d/k gives feasible forces; d = 7.5e-7 does not."""
+    """Erratum 2: τ = (0.05, −0.05, 0.01) N m, u_T = mg: d_y = c_d/k gives feasible forces, d = 7.5e-7 not."""
     assert P0.d_y == pytest.approx(0.02396, abs=5e-6)
     thrust = P0.m * P0.g
     f = model.mixer_inverse(0.05, -0.05, 0.01, thrust, P0.l, P0.d_y)
@@ -239,4 +268,6 @@ def test_rotational_drift_and_compensation_match_vector_form():
         )
         args = (*nu, omega, P0.I_x, P0.I_y, P0.I_z, P0.I_R, P0.k_r)
         np.testing.assert_allclose(model.rotational_drift(*args), expected, rtol=1e-12, atol=1e-14)
-        np.testing.assert_allclose(model.torque_compensation(*args), -inertia @ expected, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(
+            model.torque_compensation(*args), -inertia @ expected, rtol=1e-12, atol=1e-15
+        )

@@ -1,4 +1,4 @@
-"""The Python-controller path: wrappers of built-in laws reproduce the compiled engine; user state is integrated."""
+"""Python-controller path: wrappers of built-in laws reproduce the compiled engine; user state integrates."""
 
 from __future__ import annotations
 
@@ -61,12 +61,19 @@ CASES = {
     "nominal": ("ii", {}),
     "noisy": (
         "ii",
-        {"sensor.position_sigma": 0.01, "observer.kind": "ii", "disturbance.kind": "uniform", "sim.seed": 4,
-         "uncertainty.k_r.amplitude": 0.5, "uncertainty.k_r.frequency": 2.0},
+        {
+            "sensor.position_sigma": 0.01,
+            "observer.kind": "ii",
+            "disturbance.kind": "uniform",
+            "sim.seed": 4,
+            "uncertainty.k_r.amplitude": 0.5,
+            "uncertainty.k_r.frequency": 2.0,
+        },
     ),  # fmt: skip
     "sampled-quaternion": ("ii", {"sim.control": "sampled", "plant.attitude": "quaternion"}),
     "backstepping-luenberger": (
-        "backstepping", {"observer.kind": "luenberger", "sensor.position_sigma": 0.01, "initial.position": [1.2, 0, 0]}
+        "backstepping",
+        {"observer.kind": "luenberger", "sensor.position_sigma": 0.01, "initial.position": [1.2, 0, 0]},
     ),
 }
 

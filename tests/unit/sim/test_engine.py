@@ -19,7 +19,9 @@ def batch_elements(make):
     return [
         make(2.0, **{"sensor.position_sigma": 0.01, "observer.kind": "ii", "sim.seed": 3}),
         make(2.0, **{"inner.controller": "backstepping", "disturbance.kind": "uniform", "plant.m": 0.6}),
-        make(2.0, **{"inner.controller": "ii-literal", "initial.attitude": [0.1, -0.05, 0.0], "sim.seed": 11}),
+        make(
+            2.0, **{"inner.controller": "ii-literal", "initial.attitude": [0.1, -0.05, 0.0], "sim.seed": 11}
+        ),
         make(
             2.0,
             **{"observer.kind": "luenberger", "sensor.position_sigma": 0.02, "disturbance.kind": "uniform"},
@@ -55,7 +57,9 @@ def test_same_seed_same_numbers_other_seed_other_numbers(make_short_config):
 
 
 def test_sensor_noise_is_held_gaussian_with_the_configured_sigma(make_short_config):
-    cfg = make_short_config(4.0, **{"sensor.position_sigma": 0.01, "sensor.rate": 100.0, "observer.kind": "ii"})
+    cfg = make_short_config(
+        4.0, **{"sensor.position_sigma": 0.01, "sensor.rate": 100.0, "observer.kind": "ii"}
+    )
     res = simulate(cfg)
     noise = np.column_stack([res[f"{a}_meas"] - res[a] for a in "xyz"])
     held = noise[:-1].reshape(-1, 10, 3)  # 100 Hz samples held over ten 1 ms steps
@@ -109,13 +113,17 @@ def _assert_diverged_without_nan(res, reason_part: str, duration: float):
 def test_diverging_elements_stop_while_the_others_finish(make_short_config):
     configs = [
         make_short_config(3.0),
-        # command filter T·dt = 2.79 > 2.785: outside RK4's stability interval, grows until rotor forces exceed 100 N
+        # command filter T·dt = 2.79 > 2.785, outside RK4's stability interval: grows until f_i > 100 N
         make_short_config(3.0, **{"inner.controller": "backstepping", "inner.T": 2790.0}),
         make_short_config(3.0, **{"inner.controller": "backstepping"}),
         # a stiff vertical loop overshooting from an upward start: the commanded U'3 turns negative mid-run
         make_short_config(
             3.0,
-            **{"reference.kind": "setpoint", "reference.position": [1.0, 0.0, 0.0], "initial.velocity": [0, 0, 1.0]},
+            **{
+                "reference.kind": "setpoint",
+                "reference.position": [1.0, 0.0, 0.0],
+                "initial.velocity": [0, 0, 1.0],
+            },
             **{"outer.kp": [4.0, 4.0, 400.0]},
         ),
     ]
@@ -139,7 +147,7 @@ def test_overflow_ends_with_non_finite_status_and_no_nan_rows(make_short_config)
 
 
 def test_negative_vertical_command_is_a_divergence_not_nan(make_short_config):
-    """U'3 <= 0 (set-point far below, huge K_P): (5.41) cannot extract a direction; status diverged at t = 0."""
+    """U'3 <= 0 (set-point far below, huge K_P): (5.41) has no direction; status diverged at t = 0."""
     cfg = make_short_config(
         2.0, **{"reference.kind": "setpoint", "reference.position": [1.0, 0.0, -50.0], "outer.kp": 100.0}
     )
@@ -149,7 +157,7 @@ def test_negative_vertical_command_is_a_divergence_not_nan(make_short_config):
 
 
 def test_clipped_rotor_forces_are_counted_and_applied_as_zero():
-    """ch5-offset starts 0.2 rad off: commanded forces go below 0, are clipped, and every such step is counted."""
+    """ch5-offset starts 0.2 rad off: commanded forces go below 0, are clipped, and each such step counted."""
     cfg = make_config("ch5-offset", "ii", sim__duration=2.0)
     res = simulate(cfg)
     assert res.status == "ok"

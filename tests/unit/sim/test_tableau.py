@@ -48,7 +48,9 @@ def test_broken_tableau_is_rejected():
 
 
 def test_unknown_scheme_names_the_field():
-    with pytest.raises(ConfigError, match=r"sim\.integrator: unknown scheme 'rk5'; allowed: euler, heun, rk4"):
+    with pytest.raises(
+        ConfigError, match=r"sim\.integrator: unknown scheme 'rk5'; allowed: euler, heun, rk4"
+    ):
         get_tableau("rk5")
 
 
