@@ -28,6 +28,8 @@ __all__ = [
     "simulate",
     "simulate_batch",
     "make_config",
+    "bound",
+    "sweep",
 ]
 
 
@@ -73,6 +75,8 @@ def run_scenario(
 
     if fmt not in TIMESERIES_FORMATS:
         raise ConfigError(f"--format: unknown format {fmt!r}; allowed: {', '.join(TIMESERIES_FORMATS)}")
+    if out is not None and Path(out).exists() and not Path(out).is_dir():
+        raise ConfigError(f"--out: {out} exists and is not a directory")
     scn = load_scenario(scenario)
     scn, variants = _select(scn, variant, controller)
     request = RunRequest(
@@ -150,3 +154,27 @@ def simulate_batch(configs: Sequence[QuadrotorConfig]):
 
     out = run_kernel(list(configs), keep_timeseries=False)
     return metrics_table(list(configs), out.metrics)
+
+
+def bound(mu: float = 8.0, gamma: float = 20.0, **kwargs: Any):
+    """Theorem 5.2 as corrected in SPEC §1 (the ``iicontrol bound`` command).
+
+    Returns a :class:`~iicontrol.analysis.robustness.BoundReport` (P, λmin/λmax(P), λmin(Q),
+    admissible δ1, ``‖α‖`` of an amplitude, certification, corrected ultimate bound b);
+    keyword arguments as :func:`~iicontrol.analysis.robustness.bound_report`.
+    """
+    from .analysis.robustness import bound_report
+
+    return bound_report(mu, gamma, **kwargs)
+
+
+def sweep(scenario: str | Path, grid: Sequence[str], **kwargs: Any):
+    """Run a parameter sweep (SPEC 6.15; the ``iicontrol sweep`` command).
+
+    Returns a :class:`~iicontrol.analysis.sweep.SweepOutcome` whose ``table`` has one row per
+    run; keyword arguments (``seeds``, ``variants``, ``overrides``, ``out``, ``executor``,
+    ``scheduler``, ``chunk_size``, ...) as :func:`~iicontrol.analysis.sweep.run_sweep`.
+    """
+    from .analysis.sweep import run_sweep
+
+    return run_sweep(scenario, grid, **kwargs)

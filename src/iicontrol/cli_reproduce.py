@@ -11,11 +11,14 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from .errors import ConfigError
+
+if TYPE_CHECKING:
+    from .reproduce import ReproduceOutcome
 
 
 def register(app: typer.Typer) -> None:
@@ -85,7 +88,8 @@ def register(app: typer.Typer) -> None:
         print(f"report: {path}")
 
 
-def _print_outcome(outcome) -> None:  # noqa: ANN001 - ReproduceOutcome, imported lazily
+def _print_outcome(outcome: ReproduceOutcome) -> None:
+    """Print one row per scenario (state, wall time, run statuses) and the files written."""
     from rich.console import Console
     from rich.table import Table
 

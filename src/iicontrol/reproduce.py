@@ -46,6 +46,8 @@ CHAPTERS = (5, 6, 7, 8)
 """Thesis chapters whose experiments SPEC section 5 lists."""
 
 FINGERPRINT_FILE = "fingerprint.json"
+WORK_SHARE = 0.8
+"""Share of a scenario's progress given to its runner's steps (the rest: writing outputs and figures)."""
 MAX_JOBS = 64
 
 EventHook = Callable[[str], None]
@@ -324,7 +326,10 @@ class _RunnerProgress:
                 description if description.startswith(self.scenario) else f"{self.scenario} / {description}"
             )
         frac = min(max(self.done / self.total, 0.0), 1.0)
-        self.bar.show(text, self.base + self.weight * frac)
+        if frac >= 1.0:
+            text = f"{self.scenario}: writing outputs and figures"
+        # the runner's own steps fill WORK_SHARE of the scenario; writing its outputs, the rest
+        self.bar.show(text, self.base + self.weight * WORK_SHARE * frac)
 
 
 def reproduce(

@@ -225,6 +225,16 @@ def test_unwritable_out_exits_2(tmp_path, capsys):
     assert all_entries(tmp_path) == ["a-file"]
 
 
+def test_out_naming_an_existing_file_exits_2(tmp_path, capsys):
+    target = tmp_path / "results"
+    target.write_text("keep me")
+    assert main(["run", "ch5-nominal", *SHORT, "--out", str(target)]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [
+        f"error: --out: {target} exists and is not a directory"
+    ]
+    assert all_entries(tmp_path) == ["results"] and target.read_text() == "keep me"
+
+
 def test_show_of_a_directory_without_results_exits_2(tmp_path, capsys):
     assert main(["show", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()

@@ -9,10 +9,12 @@ from __future__ import annotations
 import csv
 import json
 import math
+import shutil
 from pathlib import Path
 
 import pytest
 
+import iicontrol.reproduce as reproduce_module
 from iicontrol.cli import main
 from iicontrol.errors import ConfigError, UnknownNameError
 from iicontrol.report.claims import (
@@ -102,24 +104,46 @@ def test_rerun_with_unchanged_inputs_is_skipped(reproduced):
     assert float(rows[0]["wall_s"]) == pytest.approx(first.runs[0].wall_s)
 
 
-def test_changed_config_or_force_reruns(tmp_path):
+def test_changed_config_reruns(reproduced, tmp_path):
     out = tmp_path / "out"
-    reproduce(out, scenarios=["ch5-offset"], overrides={"sim.duration": 0.2}, report=False)
-    series = out / "ch5-offset" / "ii" / "timeseries.parquet"
-    first = series.stat().st_mtime_ns
-    changed = reproduce(out, scenarios=["ch5-offset"], overrides={"sim.duration": 0.3}, report=False)
+    shutil.copytree(reproduced[0], out)
+    changed = reproduce(out, scenarios=["ch5-nominal"], overrides={"sim.duration": 0.6}, report=False)
     assert [r.state for r in changed.runs] == ["ran"]
-    assert json.loads((out / "ch5-offset" / "ii" / "metrics.json").read_text())["t_end"] == pytest.approx(0.3)
-    second = series.stat().st_mtime_ns
-    assert second != first
-    forced = reproduce(out, scenarios=["ch5-offset"], overrides={"sim.duration": 0.3}, force=True, report=False)
-    assert [r.state for r in forced.runs] == ["ran"] and series.stat().st_mtime_ns != second
+    assert json.loads((out / "ch5-nominal" / "ii" / "metrics.json").read_text())["t_end"] == pytest.approx(
+        0.6
+    )
 
 
+def test_force_reruns_an_unchanged_scenario(reproduced, tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    shutil.copytree(reproduced[0], out)
+    calls: list[str] = []
+
+    def fake_run(name, out_dir, overrides, fmt):
+        calls.append(name)
+        return 0.25, None, None
+
+    monkeypatch.setattr(reproduce_module, "_run_one", fake_run)
+    assert [
+        r.state for r in reproduce(out, scenarios=["ch5-nominal"], overrides=SHORT, report=False).runs
+    ] == ["cached"]
+    assert calls == []
+    forced = reproduce(out, scenarios=["ch5-nominal"], overrides=SHORT, force=True, report=False)
+    assert calls == ["ch5-nominal"] and [r.state for r in forced.runs] == ["ran"]
+    assert json.loads((out / "ch5-nominal" / "fingerprint.json").read_text())["wall_s"] == 0.25
+
+
+@pytest.mark.slow
 def test_parallel_jobs_give_the_same_numbers(reproduced, tmp_path):
     out, _ = reproduced
-    par = reproduce(tmp_path / "par", scenarios=["ch5-nominal", "ch5-offset"], overrides=SHORT, jobs=2, report=False)
-    assert sorted(r.state for r in par.runs) == ["ran", "ran"]
+    par = reproduce(
+        tmp_path / "par",
+        scenarios=["ch5-nominal", "ch5-robustness-bound"],
+        overrides=SHORT,
+        jobs=2,
+        report=False,
+    )
+    assert [r.state for r in par.runs] == ["ran", "ran"], [r.error for r in par.runs]
     for variant in ("ii", "backstepping"):
         serial = json.loads((out / "ch5-nominal" / variant / "metrics.json").read_text())
         parallel = json.loads((tmp_path / "par" / "ch5-nominal" / variant / "metrics.json").read_text())
@@ -182,7 +206,10 @@ def test_chapter_selection():
     ch5 = select_scenarios([5])
     assert ("ch5-nominal", 5) in ch5 and all(c == 5 for _, c in ch5)
     assert all(name.startswith("ch8-") and c == 8 for name, c in select_scenarios([8]))
-    assert [n for n, _ in select_scenarios(names=["ch5-offset", "ch5-nominal"])] == ["ch5-nominal", "ch5-offset"]
+    assert [n for n, _ in select_scenarios(names=["ch5-offset", "ch5-nominal"])] == [
+        "ch5-nominal",
+        "ch5-offset",
+    ]
 
 
 # --------------------------------------------------------------------------- claims table
@@ -208,12 +235,15 @@ def test_verdict_rules(holds, n, verdict):
 
 
 CHATTER = Claim(
-    id="t", text="a chatters less than b", thesis="x", metric="tv_tau",
+    id="t",
+    text="a chatters less than b",
+    thesis="x",
+    metric="tv_tau",
     tunings=(
         Tuning("thesis", (("s", "a"),), (("s", "b"),)),
         Tuning("matched", (("s", "a-matched"),), (("s", "b-matched"),)),
     ),
-)  # fmt: skip
+)
 
 
 def test_ordering_claim_confirmed_refuted_and_matched_fallback():
@@ -230,49 +260,115 @@ def test_ordering_claim_confirmed_refuted_and_matched_fallback():
 
 def test_divergence_outranks_the_metric():
     # a diverged run loses whatever its metric; of two diverged runs the later one wins
-    out = _out("s", {"a": {"tv_tau": 9.0, "status": "ok"}, "b": {"tv_tau": 0.1, "status": "diverged",
-                                                                "diverged_at": 3.0}})  # fmt: skip
+    out = _out(
+        "s",
+        {
+            "a": {"tv_tau": 9.0, "status": "ok"},
+            "b": {"tv_tau": 0.1, "status": "diverged", "diverged_at": 3.0},
+        },
+    )
     assert evaluate_claim(CHATTER, {"s": out}).tunings[0].holds is True
-    out = _out("s", {"a": {"status": "diverged", "diverged_at": 2.0}, "b": {"status": "diverged", "diverged_at": 5.0}})
+    out = _out(
+        "s",
+        {"a": {"status": "diverged", "diverged_at": 2.0}, "b": {"status": "diverged", "diverged_at": 5.0}},
+    )
     assert evaluate_claim(CHATTER, {"s": out}).tunings[0].holds is False
 
 
 def test_bound_claim_and_null_as_infinity():
-    bound = Claim(id="b", text="both accurate", thesis="x", metric="err", kind="bound",
-                  runs=((("s", "a"),), (("s", "b"),)), bound=0.01)  # fmt: skip
-    assert evaluate_claim(bound, {"s": _out("s", {"a": {"err": 1e-3}, "b": {"err": 2e-3}})}).verdict == "confirmed"
-    assert evaluate_claim(bound, {"s": _out("s", {"a": {"err": 1e-3}, "b": {"err": 0.2}})}).verdict == "refuted"
+    bound = Claim(
+        id="b",
+        text="both accurate",
+        thesis="x",
+        metric="err",
+        kind="bound",
+        runs=((("s", "a"),), (("s", "b"),)),
+        bound=0.01,
+    )
+    assert (
+        evaluate_claim(bound, {"s": _out("s", {"a": {"err": 1e-3}, "b": {"err": 2e-3}})}).verdict
+        == "confirmed"
+    )
+    assert (
+        evaluate_claim(bound, {"s": _out("s", {"a": {"err": 1e-3}, "b": {"err": 0.2}})}).verdict == "refuted"
+    )
     assert evaluate_claim(bound, {"s": _out("s", {"a": {"err": 1e-3}, "b": {}})}).verdict == "not comparable"
-    robust = Claim(id="r", text="a tolerates more", thesis="x", metric="A", better="higher", null_value=math.inf,
-                   tunings=(Tuning("thesis", (("m", "a"),), (("m", "b"),)),))  # fmt: skip
+    robust = Claim(
+        id="r",
+        text="a tolerates more",
+        thesis="x",
+        metric="A",
+        better="higher",
+        null_value=math.inf,
+        tunings=(Tuning("thesis", (("m", "a"),), (("m", "b"),)),),
+    )
     res = evaluate_claim(robust, {"m": _out("m", {"a": {"A": None}, "b": {"A": 1.7}})})
     assert res.verdict == "confirmed" and res.tunings[0].sides[0].value == math.inf
 
 
-def test_runner_claims_replace_the_builtin_ones_of_their_scenario():
-    written = {
-        "claims": [
+def test_runner_claims_take_the_place_of_the_builtin_claim_they_name():
+    documented = {  # the format of the claims module docstring, with a built-in claim's id
+        "id": "ch6-variance",
+        "claim": "I&I observer variance smaller",
+        "metric": "vel_est_err_std",
+        "tunings": [
             {
-                "id": "ch6-own", "claim": "I&I observer variance smaller", "metric": "vel_est_err_std",
-                "tunings": [
-                    {"label": "thesis", "claimed": {"run": "ii", "value": 0.05}, "versus": {"run": "luenberger",
-                                                                                             "value": 0.002}},
-                    {"label": "matched", "holds": False},
-                ],
-            }
-        ]
-    }  # fmt: skip
-    results = evaluate_claims([_out("ch6-observers", {}, written)])
+                "label": "thesis",
+                "claimed": {"run": "ii", "value": 0.05},
+                "versus": {"run": "luenberger", "value": 0.002},
+            },
+            {"label": "matched", "holds": False},
+        ],
+    }
+    results = evaluate_claims([_out("ch6-observers", {}, {"claims": [documented]})])
     ids = [r.id for r in results]
-    assert "ch6-own" in ids and "ch6-variance" not in ids and "ch6-mean" not in ids
-    own = results[ids.index("ch6-own")]
-    assert own.verdict == "refuted" and own.source == "ch6-observers"
+    assert ids.count("ch6-variance") == 1 and "ch6-mean" in ids  # the other ch6 claim stays
+    own = results[ids.index("ch6-variance")]
+    assert own.source == "ch6-observers" and own.verdict == "refuted"  # reversed (0.05 > 0.002), fails
     assert own.tunings[0].sides[0].run == "ch6-observers/ii"
+
+
+def test_runner_claims_in_block_and_comparison_shapes():
+    blocks = {  # ch6 runner shape: <label>_tuning blocks with "holds"
+        "id": "ch6-observer-variance",
+        "claim": "I&I smaller variance",
+        "thesis_tuning": {"vel_est_err_std_ii": [0.05, 0.05, 0.05], "holds": False},
+        "matched_tuning": {"vel_est_err_std_ii": [0.01, 0.01, 0.01], "holds": True},
+    }
+    comparisons = {  # ch7 runner shape: a comparisons list naming the runs, with its own verdict
+        "id": "ch7-l1-smoother",
+        "claim": "L1 smoother",
+        "comparisons": [
+            {"comparison": "thesis-style", "ii": "ii-adaptive", "l1": "l1-adaptive", "holds": True},
+            {"comparison": "equal poles", "ii": "ii-adaptive", "l1": "l1-adaptive-matched", "holds": False},
+        ],
+        "verdict": "depends on tuning",
+    }
+    runs = {"ii-adaptive": {"status": "ok"}, "l1-adaptive": {"status": "ok"}, "l1-adaptive-matched": {}}
+    results = evaluate_claims(
+        [
+            _out("ch6-observers", {}, {"claims": [blocks]}),
+            _out("ch7-adaptive", runs, {"claims": [comparisons]}),
+        ]
+    )
+    by_id = {r.id: r for r in results}
+    assert "ch6-variance" not in by_id and "ch7-smoothness" not in by_id  # replaced (replaced_by)
+    ch6 = by_id["ch6-observer-variance"]
+    assert [t.label for t in ch6.tunings] == ["thesis", "matched"] and ch6.verdict == "depends on tuning"
+    ch7 = by_id["ch7-l1-smoother"]
+    assert [t.holds for t in ch7.tunings] == [True, False]
+    assert [s.run for s in ch7.tunings[1].sides] == [
+        "ch7-adaptive/ii-adaptive",
+        "ch7-adaptive/l1-adaptive-matched",
+    ]
 
 
 def test_column_oriented_variants_are_transposed(tmp_path):
     table = {"status": {"run 1": "ok", "run 2": "diverged"}, "b": {"run 1": 1.5, "run 2": None}}
-    assert variants_by_run(table) == {"run 1": {"status": "ok", "b": 1.5}, "run 2": {"status": "diverged", "b": None}}
+    assert variants_by_run(table) == {
+        "run 1": {"status": "ok", "b": 1.5},
+        "run 2": {"status": "diverged", "b": None},
+    }
     (tmp_path / "x").mkdir()
     (tmp_path / "x" / "summary.json").write_text(json.dumps({"variants": table}))
     assert read_scenario(tmp_path / "x").variants == ["run 1", "run 2"]

@@ -375,7 +375,7 @@ def closed_loop_rhs(t, t_held, x, prm, opt, knots, table, half_dt, hold, ptrue, 
 
     # ---------------------------------------------------------------- observers (3.7)
     g_n = prm[_NOM + I_G]
-    ub_axis = thrust_axis(eta_m[0], eta_m[1], eta_m[2])
+    ub_axis = thrust_axis(att_cmd[0], att_cmd[1], att_cmd[2])  # measured η2 (η2d for the ideal inner loop)
     s_th = thrust / m_n
     u_bar = (ub_axis[0] * s_th, ub_axis[1] * s_th, ub_axis[2] * s_th - g_n)
     if obs == 1:

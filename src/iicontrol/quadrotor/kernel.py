@@ -6,6 +6,11 @@ parameters, initial conditions and seeds and never interact. Each element
 stops on its own at divergence (SPEC 6.3), keeping its data up to that point.
 Metrics (SPEC 6.9, 6.12) are accumulated inside the loop by the trapezoid rule,
 so memory does not grow with B × steps when time series are not kept.
+
+Cache caveat: numba keys each cached function on the content of its own source
+file only, so an edit to a callee module (``closed_loop.py``, ``model.py``,
+``layout.py``, ...) is not seen by the cached kernels of this file until this
+file changes or ``~/.cache/iicontrol/numba`` is cleared.
 """
 
 from __future__ import annotations

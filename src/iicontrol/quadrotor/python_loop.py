@@ -34,7 +34,8 @@ resulting (τ, u_T) give the next ``Omega``, and so on (at most
 ``output`` must be a pure function, and it must include any gyroscopic
 compensation ``I_R (ν2 × e3) Ω`` itself. ``cfg.inner.controller`` is ignored.
 
-Example (a PID law on the Euler angles with the integral as controller state)::
+Example (a PID law on the Euler angles with the integral as controller state; near hover
+``e⃛ + k_d ë + k_p ė + k_i e ≈ 0``, default gains a triple pole at −10 rad/s)::
 
     import numpy as np
     from iicontrol.api import make_config
@@ -42,11 +43,11 @@ Example (a PID law on the Euler angles with the integral as controller state)::
     from iicontrol.quadrotor.python_loop import simulate_python
 
     class EulerPID:
-        '''τ = I_M(Ẍd − K_D ė − K_P e − K_I ∫e) + ν2 × I_M ν2 + I_R(ν2 × e3)Ω + k_r ν2.'''
+        '''τ = I_M(η̈2d − K_D ė − K_P e − K_I ∫e) + ν2 × I_M ν2 + I_R(ν2 × e3)Ω + k_r ν2.'''
 
         state_names = ("int_phi", "int_theta", "int_psi")
 
-        def __init__(self, kp=160.0, kd=28.0, ki=40.0, inertia=(0.0069, 0.0069, 0.0129),
+        def __init__(self, kp=300.0, kd=30.0, ki=1000.0, inertia=(0.0069, 0.0069, 0.0129),
                      k_r=0.105, I_R=3.36e-5):
             self.kp, self.kd, self.ki, self.k_r, self.I_R = kp, kd, ki, k_r, I_R
             self.inertia = np.asarray(inertia)

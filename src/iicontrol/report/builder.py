@@ -28,7 +28,7 @@ from typing import Any
 from ..errors import ConfigError
 from ..io import atomic_file
 from . import html as h
-from .claims import ClaimResult, evaluate_claims, fmt_number
+from .claims import ClaimResult, TuningResult, evaluate_claims, fmt_number
 from .collect import ScenarioOutput, collect_outputs, read_json, read_table
 from .markdown import markdown_to_html
 from .provenance import collect_provenance
@@ -127,19 +127,13 @@ def _num(value: Any) -> str:
     return fmt_number(value)
 
 
-def _claim_cell(claim: ClaimResult, label: str) -> str:
-    tuning = claim.tuning(label)
-    if tuning is None:
-        return (
-            '<span class="muted">—</span>'
-            if label != "thesis" or not claim.tunings
-            else h.esc(claim.tunings[0].text)
-        )
+def _tuning_cell(tuning: TuningResult, *, label: bool = False) -> str:
     links = ", ".join(
         f'<a href="#scn-{h.esc(h.slug(s.run.split("/")[0]))}">{h.esc(s.run)}</a>' for s in tuning.sides
     )
     extra = f'<br><span class="muted">runs: {links}</span>' if links else ""
-    return h.esc(tuning.text) + extra
+    head = f"<em>{h.esc(tuning.label)}</em>: " if label else ""
+    return head + h.esc(tuning.text) + extra
 
 
 def _claims(claims: Sequence[ClaimResult]) -> str:
@@ -152,13 +146,15 @@ def _claims(claims: Sequence[ClaimResult]) -> str:
         desc += "</span>"
         if c.note:
             desc += f'<br><span class="muted">{h.esc(c.note)}</span>'
-        first = c.tunings[0].label if c.tunings else "thesis"
+        first = _tuning_cell(c.tunings[0], label=c.tunings[0].label != "thesis") if c.tunings else "—"
+        rest = c.tunings[1:]
+        others = "<br>".join(_tuning_cell(t, label=t.label != "matched" or len(rest) > 1) for t in rest)
         rows.append(
             [
                 desc,
                 f"<code>{h.esc(c.metric)}</code>",
-                _claim_cell(c, first),
-                _claim_cell(c, "matched") if first != "matched" else "—",
+                first,
+                others or '<span class="muted">—</span>',
                 h.badge(c.verdict, f"v-{h.slug(c.verdict)}"),
             ]
         )

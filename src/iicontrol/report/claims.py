@@ -23,8 +23,10 @@ scenarios, whose target equals the L1 reference system. When only one side has
 a matched run, the other side keeps its thesis-tuning run.
 
 **Claims written by runners.** A scenario's ``summary.json`` may carry its own
-``claims`` (a list, or a mapping id -> entry); those replace the built-in claims
-that refer only to that scenario. Entry format (all keys optional except ``claim``)::
+``claims`` (a list, or a mapping id -> entry); one whose ``id`` equals a built-in
+claim's id, or is listed in its ``replaced_by``, takes that claim's place; the others
+are added. Entry format (all keys optional except ``claim``; other shapes accepted by
+:func:`parse_runner_claims`)::
 
     {"id": "ch6-variance", "claim": "The I&I observer has the smaller error variance",
      "thesis": "6.4, Fig. 6.5", "metric": "vel_est_err_std", "better": "lower",
@@ -79,6 +81,8 @@ class Claim:
         null_value: Value of a metric present as ``null`` (e.g. ``inf`` for "no instability
             found up to the largest amplitude tried"); None: null means not available.
         note: How we read the claim (bounds, metric choice).
+        replaced_by: Ids of runner-written claims (``summary.json["claims"]``) that measure the
+            same thing more completely and take this claim's place when present.
 
     """
 
@@ -94,6 +98,7 @@ class Claim:
     aggregate: str = "mean"
     null_value: float | None = None
     note: str = ""
+    replaced_by: tuple[str, ...] = ()
 
     def scenarios(self) -> set[str]:
         """Return the scenarios of this claim's bound runs and thesis-tuning runs (not the matched ones)."""
@@ -356,8 +361,53 @@ def _side(entry: Any, scenario: str) -> Measured | None:
     )
 
 
+def _block_text(block: Mapping[str, Any], skip: tuple[str, ...] = ("holds", "label", "text")) -> str:
+    """``key = value`` text of a runner's tuning block (scalars and short lists only)."""
+    parts = []
+    for key, value in block.items():
+        if key in skip or isinstance(value, Mapping):
+            continue
+        if isinstance(value, list) and (len(value) > 6 or any(isinstance(v, (Mapping, list)) for v in value)):
+            continue
+        parts.append(f"{key} = {fmt_number(value)}")
+    holds = block.get("holds")
+    mark = {True: " (holds)", False: " (fails)"}.get(holds, "") if isinstance(holds, bool) else ""
+    return "; ".join(parts) + mark
+
+
+def _runner_tuning(block: Mapping[str, Any], label: str, out: ScenarioOutput, better: str) -> TuningResult:
+    """One tuning of a runner-written claim: the documented format, or any block with ``holds``."""
+    a, b = _side(block.get("claimed"), out.name), _side(block.get("versus"), out.name)
+    holds = block.get("holds")
+    if not isinstance(holds, bool):
+        holds = _better(a, b, better) if a is not None and b is not None else None
+    sides = [x for x in (a, b) if x is not None]
+    if not sides:  # runs named in the block (e.g. {"ii": "ii-adaptive", "l1": "l1-adaptive"})
+        sides = [
+            Measured(run=f"{out.name}/{v}", value=None, status=str(out.metrics[v].get("status", "ok")))
+            for v in block.values()
+            if isinstance(v, str) and v in out.metrics
+        ]
+    if "text" in block:
+        text = str(block["text"])
+    elif a is not None and b is not None:
+        mark = {True: "holds", False: "reversed", None: "not comparable"}[holds]
+        text = f"{a.describe(_short(a.run, b.run))} vs {b.describe(_short(b.run, a.run))} ({mark})"
+    else:
+        text = _block_text(block) or "—"
+    return TuningResult(label, holds, sides, text)
+
+
 def parse_runner_claims(out: ScenarioOutput) -> list[ClaimResult]:
-    """Claims a runner wrote into ``summary.json`` (format in the module docstring)."""
+    """Parse the claims a runner wrote into ``summary.json``.
+
+    Accepted shapes of an entry's tunings: ``tunings`` (list, or mapping label -> block;
+    the format of the module docstring), ``thesis_tuning`` / ``matched_tuning`` blocks
+    (any ``<label>_tuning`` key), or a ``comparisons`` list (label ``comparison``).
+    Each block may give ``holds``; ``claimed``/``versus`` sides give the numbers,
+    otherwise its scalar entries are shown. The entry's ``verdict`` is used when it is
+    one of :data:`VERDICTS`, else computed from the tunings.
+    """
     raw = out.summary.get("claims")
     if isinstance(raw, Mapping):
         entries = [dict(v, id=v.get("id", k)) for k, v in raw.items() if isinstance(v, Mapping)]
@@ -368,33 +418,30 @@ def parse_runner_claims(out: ScenarioOutput) -> list[ClaimResult]:
     results: list[ClaimResult] = []
     for n, entry in enumerate(entries):
         better = str(entry.get("better", "lower"))
-        tunings_raw = entry.get("tunings", [])
-        if isinstance(tunings_raw, Mapping):
-            tunings_raw = [
-                dict(v, label=v.get("label", k)) for k, v in tunings_raw.items() if isinstance(v, Mapping)
+        blocks: list[tuple[str, Mapping[str, Any]]] = []
+        raw_tunings = entry.get("tunings")
+        if isinstance(raw_tunings, Mapping):
+            blocks = [(str(k), v) for k, v in raw_tunings.items() if isinstance(v, Mapping)]
+        elif isinstance(raw_tunings, list):
+            blocks = [
+                (str(t.get("label", "thesis" if i == 0 else "matched")), t)
+                for i, t in enumerate(raw_tunings)
+                if isinstance(t, Mapping)
             ]
-        tunings: list[TuningResult] = []
-        for i, t in enumerate(tunings_raw if isinstance(tunings_raw, list) else []):
-            if not isinstance(t, Mapping):
-                continue
-            a, b = _side(t.get("claimed"), out.name), _side(t.get("versus"), out.name)
-            holds = t.get("holds")
-            if not isinstance(holds, bool):
-                holds = _better(a, b, better) if a is not None and b is not None else None
-            sides = [s for s in (a, b) if s is not None]
-            if "text" in t:
-                text = str(t["text"])
-            elif len(sides) == 2:
-                mark = {True: "holds", False: "reversed", None: "not comparable"}[holds]
-                text = (
-                    f"{sides[0].describe(_short(sides[0].run, sides[1].run))} vs "
-                    f"{sides[1].describe(_short(sides[1].run, sides[0].run))} ({mark})"
-                )
-            else:
-                text = "; ".join(s.describe() for s in sides) or "—"
-            tunings.append(
-                TuningResult(str(t.get("label", "thesis" if i == 0 else "matched")), holds, sides, text)
-            )
+        else:
+            blocks = [
+                (k[: -len("_tuning")], v)
+                for k, v in entry.items()
+                if k.endswith("_tuning") and isinstance(v, Mapping)
+            ]
+            comparisons = entry.get("comparisons")
+            if not blocks and isinstance(comparisons, list):
+                blocks = [
+                    (str(c.get("comparison", f"comparison {i + 1}")), c)
+                    for i, c in enumerate(comparisons)
+                    if isinstance(c, Mapping)
+                ]
+        tunings = [_runner_tuning(block, label, out, better) for label, block in blocks]
         verdict = str(entry.get("verdict", "")).strip().lower()
         if verdict not in VERDICTS:
             verdict = verdict_of([t.holds for t in tunings], max(len(tunings), 1))
@@ -403,7 +450,7 @@ def parse_runner_claims(out: ScenarioOutput) -> list[ClaimResult]:
                 id=str(entry.get("id", f"{out.name}-{n + 1}")),
                 text=str(entry.get("claim", entry.get("text", ""))),
                 thesis=str(entry.get("thesis", out.meta.get("thesis", ""))),
-                metric=str(entry.get("metric", "")),
+                metric=str(entry.get("metric", entry.get("measure", ""))),
                 verdict=verdict,
                 tunings=tunings,
                 note=str(entry.get("note", "")),
@@ -416,20 +463,21 @@ def parse_runner_claims(out: ScenarioOutput) -> list[ClaimResult]:
 def evaluate_claims(
     outputs: Sequence[ScenarioOutput], claims: Sequence[Claim] | None = None
 ) -> list[ClaimResult]:
-    """Build the claims table: built-in claims (minus those a runner replaced) and runner-written claims.
+    """Build the claims table: built-in claims, each replaced by the runner-written claim it names.
 
     Args:
         outputs: Collected scenario outputs.
         claims: Claims to check (default :func:`iicontrol.report.thesis_claims.builtin_claims`).
 
     Returns:
-        One :class:`ClaimResult` per claim, built-in claims first in chapter order,
-        each runner's claims in place of the built-in ones it replaces.
+        One :class:`ClaimResult` per claim, in the built-in order; a runner-written claim
+        whose ``id`` is a built-in claim's ``id`` or in its ``replaced_by`` takes its place,
+        other runner-written claims follow.
 
     """
     by_name = {o.name: o for o in outputs}
-    written = {o.name: parse_runner_claims(o) for o in outputs}
-    written = {k: v for k, v in written.items() if v}
+    written = [c for o in outputs for c in parse_runner_claims(o)]
+    by_id = {c.id: c for c in written}
     results: list[ClaimResult] = []
     placed: set[str] = set()
     if claims is None:
@@ -437,15 +485,11 @@ def evaluate_claims(
 
         claims = builtin_claims()
     for claim in claims:
-        scns = claim.scenarios()
-        owner = next(iter(scns)) if len(scns) == 1 else None
-        if owner in written:
-            if owner not in placed:
-                results += written[owner]
-                placed.add(owner)
-            continue
-        results.append(evaluate_claim(claim, by_name))
-    for name, extra in written.items():
-        if name not in placed:
-            results += extra
+        replacement = next((by_id[i] for i in (claim.id, *claim.replaced_by) if i in by_id), None)
+        if replacement is None:
+            results.append(evaluate_claim(claim, by_name))
+        elif replacement.id not in placed:
+            results.append(replacement)
+            placed.add(replacement.id)
+    results += [c for c in written if c.id not in placed]
     return results

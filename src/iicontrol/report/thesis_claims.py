@@ -138,6 +138,7 @@ def builtin_claims() -> list[Claim]:
             thesis="6.4, Fig. 6.5; 9.2",
             metric="vel_est_err_std",
             tunings=_pair("ch6-observers", observer_ii, ("luenberger",)),
+            replaced_by=("ch6-observer-variance",),
             note="standard deviation of the velocity-estimation error over t >= 5 s, mean of the three axes",
         ),
         Claim(
@@ -157,6 +158,7 @@ def builtin_claims() -> list[Claim]:
             thesis="7.3, Fig. 7.11; 7.4",
             metric="tv_tau",
             tunings=_pair("ch7-adaptive", ("l1-adaptive",), ("ii-adaptive",)),
+            replaced_by=("ch7-l1-smoother",),
             note="smoothness measured as the total variation of the torque, sum of |Δτ|",
         ),
         Claim(

@@ -244,6 +244,8 @@ def smoothness_claim(
                 "tv_ratio_ii_over_l1": a["tv_tau"] / b["tv_tau"] if b["tv_tau"] > 0 else math.inf,
                 "effort_tau_ii": a["effort_tau"],
                 "effort_tau_l1": b["effort_tau"],
+                "claimed": {"run": l1_name, "value": b["tv_tau"]},
+                "versus": {"run": ii_name, "value": a["tv_tau"]},
                 "holds": bool(b["tv_tau"] < a["tv_tau"]),
             }
         )
@@ -254,6 +256,9 @@ def smoothness_claim(
     entry = {
         "id": "ch7-l1-smoother",
         "claim": CLAIM_TEXT,
+        "thesis": "7.3-7.4, Figs 7.6, 7.11",
+        "metric": "tv_tau",
+        "better": "lower",
         "measure": "total variation of the applied torque tv_tau = sum ||tau(t_n+1) - tau(t_n)|| (N m)",
         "comparisons": comparisons,
         "verdict": verdict,
@@ -261,6 +266,18 @@ def smoothness_claim(
     entry["verdict_at_shipped_tuning"] = verdict
     if sensitivity:
         entry["sensitivity_Gamma"] = sensitivity
+        shipped = sensitivity_gamma_shipped(results)
+        tv_ii = results["ii-adaptive"].metrics["tv_tau"]
+        for r in sensitivity:
+            if r["Gamma"] != shipped:
+                comparisons.append(
+                    {
+                        "comparison": f"L1 adaptation gain Gamma = {r['Gamma']:g} (metrics-only run)",
+                        "claimed": {"run": f"l1-adaptive, Gamma = {r['Gamma']:g}", "value": r["tv_tau"]},
+                        "versus": {"run": "ii-adaptive", "value": tv_ii},
+                        "holds": r["smoother_than_ii_adaptive"],
+                    }
+                )
         flips = [r["Gamma"] for r in sensitivity if not r["smoother_than_ii_adaptive"]]
         holds = [r["Gamma"] for r in sensitivity if r["smoother_than_ii_adaptive"]]
         if flips and verdict == "confirmed":
@@ -269,7 +286,7 @@ def smoothness_claim(
             entry["verdict"] = "depends on tuning"
         entry["note"] = (
             f"L1's torque is rougher than I&I adaptive's at Gamma = {flips} (shipped Gamma = "
-            f"{sensitivity_gamma_shipped(results):g}): a large adaptation gain passes the fast content of "
+            f"{shipped:g}): a large adaptation gain passes the fast content of "
             "sigma_hat through C(s) into the torque."
             if flips
             else "L1 stays smoother over the whole Gamma sweep."

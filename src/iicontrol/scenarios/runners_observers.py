@@ -175,7 +175,8 @@ def claims_entry(thesis: dict[str, Any], matched: dict[str, Any], tradeoff: Any)
     """Build the ``claims`` entry of ``summary.json`` for the chapter 6 variance claim.
 
     Args:
-        thesis: ``{"ii": metrics, "luenberger": metrics, "luenberger_poles": [...], "lambda": λ}``.
+        thesis: ``{"ii", "luenberger"}`` metrics, ``ii_run``/``luenberger_run`` names, ``lambda``,
+            ``luenberger_poles`` and both ``decay_time_*``.
         matched: Same keys at matched tuning.
         tradeoff: The sweep table (for the count of matched decay times at which I&I wins).
 
@@ -198,6 +199,8 @@ def claims_entry(thesis: dict[str, Any], matched: dict[str, Any], tradeoff: Any)
             "vel_est_err_std_ii": d["ii"].get("vel_est_err_std"),
             "vel_est_err_std_luenberger": d["luenberger"].get("vel_est_err_std"),
             "std_ratio_ii_over_luenberger": _mean_std(d["ii"]) / _mean_std(d["luenberger"]),
+            "claimed": {"run": d["ii_run"], "value": _mean_std(d["ii"])},
+            "versus": {"run": d["luenberger_run"], "value": _mean_std(d["luenberger"])},
             "holds": holds,
         }
 
@@ -213,6 +216,9 @@ def claims_entry(thesis: dict[str, Any], matched: dict[str, Any], tradeoff: Any)
     return {
         "id": "ch6-observer-variance",
         "claim": CLAIM_TEXT,
+        "thesis": "6.4, Figs 6.4-6.5",
+        "metric": "vel_est_err_std",
+        "better": "lower",
         "measure": "velocity-estimation error standard deviation, mean over the axes, t >= 5 s",
         "thesis_tuning": block(thesis, holds_thesis),
         "matched_tuning": block(matched, holds_matched),
@@ -280,10 +286,12 @@ def run_observers(request: RunRequest) -> ScenarioOutcome:
         lam = min(base_ii.observer.lambda_)
         thesis = {
             "ii": ii_m, "luenberger": lu_m, "lambda": lam, "luenberger_poles": list(base_lu.observer.poles),
+            "ii_run": II_VARIANT, "luenberger_run": LUENBERGER_VARIANT,
             "decay_time_ii": 1.0 / decay_rate(base_ii), "decay_time_luenberger": 1.0 / decay_rate(base_lu),
         }  # fmt: skip
         matched = {
             "ii": ii_m, "luenberger": matched_metrics, "lambda": lam, "luenberger_poles": poles,
+            "ii_run": II_VARIANT, "luenberger_run": "luenberger-matched",
             "decay_time_ii": 1.0 / decay_rate(base_ii), "decay_time_luenberger": 1.0 / poles[0],
         }  # fmt: skip
         table = error_table(

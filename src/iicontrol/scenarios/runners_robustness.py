@@ -103,6 +103,8 @@ def run_uncertain(request: RunRequest) -> ScenarioOutcome:
     a_max = _float(extra, "a_max", 50.0, lo=a_min, lo_open=True)
     rel_tol = _float(extra, "rel_tol", 0.01, lo=0.0, lo_open=True, hi=0.5)
     fallback = _float(extra, "fallback_amplitude", a_max, lo=0.0)
+    coarse = _int(extra, "coarse", 16, lo=2)
+    per_round = _int(extra, "per_round", 3, lo=1)
     controller = str(extra.get("a_star_controller", "backstepping"))
     search = None
     a_star = None
@@ -114,7 +116,10 @@ def run_uncertain(request: RunRequest) -> ScenarioOutcome:
             note = f"amplitude given (extra.amplitude = {amplitude:g}): A* search skipped"
         else:
             ref = configs.get(controller) or first
-            search = find_a_star(ref, controller=controller, a_min=a_min, a_max=a_max, rel_tol=rel_tol)
+            search = find_a_star(
+                ref, controller=controller, a_min=a_min, a_max=a_max, rel_tol=rel_tol, coarse=coarse,
+                per_round=per_round,
+            )  # fmt: skip
             a_star = search.a_star
             if a_star is None:
                 amplitude = fallback
@@ -456,7 +461,11 @@ def run_k_sensitivity(request: RunRequest) -> ScenarioOutcome:
         "scenario": scn.name,
         "variants": variants,
         "rows": records,
-        "max_abs_change_pos_err_max_20_30": float(np.nanmax(np.abs(table["pos_err_max_20_30_change"]))),
+        "max_abs_change_pos_err_max_20_30": (
+            float(np.abs(table["pos_err_max_20_30_change"]).max())
+            if table["pos_err_max_20_30"].notna().any()
+            else None
+        ),
         "wall_seconds": time.perf_counter() - start,
     }
     if request.out is not None:

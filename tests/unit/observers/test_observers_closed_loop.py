@@ -88,6 +88,25 @@ def test_f12_error_decays_exactly_in_closed_loop(make_short_config):
         np.testing.assert_allclose(z, -v0[i] * decay, atol=1e-10)
 
 
+@pytest.mark.parametrize("kind", ["ii", "luenberger"])
+def test_observer_input_uses_the_attitude_flown_with_the_ideal_inner_loop(make_short_config, kind):
+    """With ``inner.controller = "ideal"`` (η2 := η2d) ū must use η2d, not the frozen attitude state."""
+    v0 = np.array([0.3, -0.2, 0.1])
+    cfg = make_short_config(
+        3.0, **{"inner.controller": "ideal", "observer.kind": kind, "initial.velocity": v0.tolist()}
+    )  # fmt: skip
+    res = simulate([cfg])[0]
+    t = res["t"][::30]
+    if kind == "ii":
+        expected = -v0[:, None] * np.exp(-(5.0 + KAPPA) * t)[None, :]
+    else:
+        l1, l2 = luenberger_gains(8.0, 12.0, KAPPA)
+        F = np.array([[-l1, 1.0], [-l2, -KAPPA]])
+        expected = np.array([[(expm(F * s) @ [0.0, -v])[1] for s in t] for v in v0])
+    for i, axis in enumerate(("vx", "vy", "vz")):
+        np.testing.assert_allclose((res[f"{axis}_hat"] - res[axis])[::30], expected[i], atol=1e-9)
+
+
 def test_f13_luenberger_error_follows_its_poles_in_closed_loop(make_short_config):
     v0 = np.array([0.3, -0.2, 0.1])
     cfg = make_short_config(2.0, **{"observer.kind": "luenberger", "initial.velocity": v0.tolist()})

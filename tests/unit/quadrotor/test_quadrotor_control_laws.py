@@ -178,6 +178,25 @@ def test_literal_ii_keeps_an_attitude_offset_that_ii_removes(make_short_config):
     assert np.linalg.norm(finals["ii"]) < 1e-3
 
 
+# --------------------------------------------------------------------------- F7
+def test_constant_disturbance_leaves_the_predicted_offset(make_short_config):
+    """F7: constant d in ν̇2: ii settles at e1 = J2(η2) d/(γμ); ii-literal at x1 − x1d = d/(γμ)."""
+    d = np.array([0.5, -0.3, 0.2])
+    offset = np.array([0.1, -0.05, 0.02])
+    common = {"disturbance.kind": "constant", "disturbance.offset": d.tolist(), "reference.kind": "setpoint"}
+    common |= {"inner.attitude_reference": "analytic", "inner.att_offset": offset.tolist()}
+    common |= {"inner.att_thrust": 5.096, "initial.attitude": offset.tolist()}
+    ii, literal = (
+        simulate(make_short_config(4.0, **common, **{"inner.controller": c})) for c in ("ii", "ii-literal")
+    )
+    assert ii.status == literal.status == "ok"
+    eta = np.array([ii[a][-1] for a in ANGLES])
+    e1 = eta - np.array([ii[f"{a}_ref"][-1] for a in ANGLES])
+    np.testing.assert_allclose(e1, model.euler_rate_matrix(eta[0], eta[1]) @ d / 160.0, atol=1e-9)
+    x1e = np.array([literal[f"x1_{a}"][-1] - literal[f"x1d_{a}"][-1] for a in ANGLES])
+    np.testing.assert_allclose(x1e, d / 160.0, atol=1e-9)
+
+
 # --------------------------------------------------------------------------- F9
 @pytest.mark.parametrize("seed", range(5))
 def test_backstepping_lyapunov_identities_hold_pointwise(make_short_config, seed):

@@ -6,11 +6,13 @@ import numpy as np
 import pytest
 
 import iicontrol.quadrotor.python_loop as python_loop
+from iicontrol import api
 from iicontrol.api import make_config, simulate
 from iicontrol.errors import ConfigError
 from iicontrol.quadrotor.attitude_backstepping import backstepping_torque
 from iicontrol.quadrotor.attitude_ii import ii_torque
 from iicontrol.quadrotor.python_loop import AttitudeController, simulate_python
+from iicontrol.quadrotor.references import Helix
 from iicontrol.quadrotor.simulate import build_element
 
 COMPARED = (
@@ -100,6 +102,17 @@ def test_python_wrapper_reproduces_the_compiled_engine(case):
     assert python.config["extra"]["python_controller"].endswith("Wrapper")
 
 
+def test_python_path_follows_a_user_trajectory_like_the_engine():
+    cfg = make_config(sim__duration=1.0, initial__position=[0.0, 0.0, 0.0])
+    line = Helix(radius=0.5, omega=1.0, climb_rate=-0.2, yaw=0.3)
+    compiled = api.simulate(cfg, trajectory=line)
+    python = simulate_python(cfg, IIWrapper(cfg), trajectory=line)
+    for name in COMPARED:
+        scale = max(1.0, np.abs(compiled[name]).max())
+        np.testing.assert_allclose(python[name], compiled[name], atol=1e-10 * scale, rtol=0, err_msg=name)
+    np.testing.assert_allclose(python["psi_ref"], 0.3, atol=1e-15)
+
+
 class DecayingState(IIWrapper):
     """The ii law plus a free controller state with ẋc = −2 xc: checks that xc is integrated with the loop."""
 
@@ -120,9 +133,9 @@ def test_controller_state_is_integrated_jointly():
 
 def _docstring_example() -> str:
     doc = python_loop.__doc__
-    block = doc.split("Example (a PID law on the Euler angles with the integral as controller state)::", 1)[1]
+    block = doc.split("triple pole at −10 rad/s)::", 1)[1]
     lines = [ln[4:] if ln.startswith("    ") else ln for ln in block.splitlines()]
-    return "\n".join(lines).strip().replace("sim__duration=5.0", "sim__duration=3.0").replace("print(", "(")
+    return "\n".join(lines).strip().replace("sim__duration=5.0", "sim__duration=1.5").replace("print(", "(")
 
 
 def test_docstring_example_runs_and_tracks():
@@ -132,7 +145,8 @@ def test_docstring_example_runs_and_tracks():
     exec(compile(code, "python_loop-example", "exec"), namespace)  # the documented example, verbatim
     result = namespace["result"]
     assert result.status == "ok"
-    assert result.metrics["att_err_rms"] < 0.05
+    final_error = [result[a][-1] - result[f"{a}_ref"][-1] for a in ("phi", "theta", "psi")]
+    assert np.abs(final_error).max() < 5e-3  # the start's 0.19 rad attitude error is gone after 1.5 s
     assert {"int_phi", "int_theta", "int_psi"} <= set(result.columns)
 
 

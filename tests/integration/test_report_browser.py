@@ -1,0 +1,273 @@
+"""The HTML report: static checks (always) and headless Chromium (issue 7 item 3).
+
+The report is built from a small fixture: two short runs of shipped scenarios
+(``sim.duration = 1 s``). The browser test uses the Debian packages ``chromium``
+and ``chromium-driver`` (``.ci/run`` installs them) through selenium; nothing
+downloads a browser. Without Chromium the browser test is skipped, except under
+``CI=true`` where it fails.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import shutil
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+
+import iicontrol
+from iicontrol.api import run_scenario
+from iicontrol.report.builder import CHAPTERS, build_report
+from iicontrol.report.markdown import markdown_to_html
+from iicontrol.report.provenance import git_commit
+
+SCENARIOS = ("ch5-nominal", "ch5-offset")
+SECTIONS = ("overview", "claims", *(f"chapter-{c}" for c in CHAPTERS), "sensitivity", "errata", "provenance")
+BROWSER_FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--no-first-run",
+    "--disable-background-networking",
+)
+
+try:
+    import plotly  # noqa: F401
+
+    HAVE_PLOTLY = True
+except ImportError:  # the optional extra is not installed: static figures only
+    HAVE_PLOTLY = False
+
+
+class _Tags(HTMLParser):
+    """Every start tag with its attributes, and every element id."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.tags: list[tuple[str, dict[str, str | None]]] = []
+
+    def handle_starttag(self, tag, attrs):
+        self.tags.append((tag, dict(attrs)))
+
+    def ids(self) -> set[str]:
+        return {a["id"] for _, a in self.tags if a.get("id")}
+
+    def find(self, tag: str) -> list[dict[str, str | None]]:
+        return [a for t, a in self.tags if t == tag]
+
+
+@pytest.fixture(scope="module")
+def fixture_out(tmp_path_factory) -> Path:
+    """Two 1 s scenario runs written in the SPEC 6.14 layout, with two comparison figures each.
+
+    The runs are simulated by the scenario runner but saved here with a reduced figure set, so
+    that the fixture costs seconds (figure drawing dominates a full run directory).
+    """
+    from iicontrol.io import write_json
+    from iicontrol.plots import euler_angles, path_3d
+
+    out = tmp_path_factory.mktemp("report") / "out"
+    for name in SCENARIOS:
+        outcome = run_scenario(name, overrides={"sim.duration": 1.0})
+        for variant, result in outcome.results.items():
+            result.save(out / name / variant)
+        write_json(out / name / "summary.json", outcome.summary)
+        path_3d(outcome.results, out / name / "figures" / "path_3d", f"{name}: 3D path")
+        euler_angles(outcome.results, out / name / "figures" / "euler_angles", f"{name}: Euler angles")
+    return out
+
+
+@pytest.fixture(scope="module")
+def report(fixture_out) -> Path:
+    return build_report(fixture_out)
+
+
+def _parse(path: Path) -> _Tags:
+    tags = _Tags()
+    tags.feed(path.read_text(encoding="utf-8"))
+    return tags
+
+
+def _expected_figures(out: Path) -> dict[str, set[str]]:
+    return {name: {p.stem for p in (out / name / "figures").glob("*.png")} for name in SCENARIOS}
+
+
+# --------------------------------------------------------------------------- static checks (always run)
+def test_every_section_and_scenario_block_is_present(report):
+    ids = _parse(report).ids()
+    missing = [s for s in SECTIONS if s not in ids]
+    assert not missing
+    assert {f"scn-{name}" for name in SCENARIOS} <= ids
+
+
+def test_every_figure_is_embedded_as_a_png(report, fixture_out):
+    tags = _parse(report)
+    figures = [a for a in tags.find("figure") if "fig" in (a.get("class") or "")]
+    got: dict[str, set[str]] = {}
+    for fig in figures:
+        got.setdefault(str(fig["data-scenario"]), set()).add(str(fig["data-stem"]))
+    expected = _expected_figures(fixture_out)
+    assert got == expected and all(expected.values())
+    images = tags.find("img")
+    assert len(images) == sum(len(v) for v in expected.values())
+    for img in images:
+        src = str(img["src"])
+        assert src.startswith("data:image/png;base64,")
+        assert base64.b64decode(src.split(",", 1)[1])[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_page_is_self_contained(report):
+    text = report.read_text(encoding="utf-8")
+    tags = _parse(report)
+    assert all(not a.get("src") for a in tags.find("script"))  # every script is inline
+    for tag in ("img", "iframe", "link", "source", "video", "audio", "embed"):
+        for attrs in tags.find(tag):
+            for key in ("src", "href"):
+                value = attrs.get(key)
+                assert value is None or value.startswith(("data:", "#")), (tag, value)
+    assert "url(http" not in text and "@import" not in text
+
+
+def test_provenance_names_version_commit_seeds_and_steps(report):
+    text = report.read_text(encoding="utf-8")
+    assert iicontrol.__version__ in text
+    commit = git_commit()
+    if commit != "unknown":
+        assert commit in text
+    assert "Seeds and step sizes" in text and "0.001" in text and "rk4" in text
+
+
+def test_claims_table_shows_the_measured_numbers(report, fixture_out):
+    text = report.read_text(encoding="utf-8")
+    assert "The I&amp;I control inputs have less chattering than backstepping" in text
+    for variant in ("ii", "backstepping"):
+        tv = json.loads((fixture_out / "ch5-nominal" / variant / "metrics.json").read_text())["tv_tau"]
+        assert f"{variant}: {tv:.4g}" in text
+    assert "not run" in text  # chapters that have no outputs in the fixture
+
+
+@pytest.mark.skipif(not HAVE_PLOTLY, reason="plotly (optional extra) is not installed")
+def test_interactive_view_data_follows_the_runs(report, fixture_out):
+    tags = _parse(report)
+    views = [a for a in tags.find("div") if "traj3d" in (a.get("class") or "")]
+    assert {str(v["id"]) for v in views} == {f"traj-{name}" for name in SCENARIOS}
+    text = report.read_text(encoding="utf-8")
+    assert text.count("<script>") == 2  # the plotly bundle, once, and the view initialiser
+    start = text.index('id="traj-data-ch5-offset">') + len('id="traj-data-ch5-offset">')
+    fig = json.loads(text[start : text.index("</script>", start)])
+    names = [t["name"] for t in fig["data"]]
+    assert names == ["reference", "ii", "backstepping"]
+    import tomllib
+
+    cfg = tomllib.loads((fixture_out / "ch5-offset" / "ii" / "config.toml").read_text())
+    first = [fig["data"][1][axis][0] for axis in ("x", "y", "z")]
+    assert first == pytest.approx(
+        cfg["initial"]["position"], abs=1e-6
+    )  # the path starts at the initial state
+
+
+def test_static_report_has_figures_but_no_plotly(fixture_out, tmp_path):
+    path = build_report(fixture_out, tmp_path / "static.html", interactive=False)
+    tags = _parse(path)
+    assert not [a for a in tags.find("div") if "traj3d" in (a.get("class") or "")]
+    assert path.read_text().count("<script>") == 1  # only the (inert) view initialiser: no plotly bundle
+    assert len(tags.find("img")) == sum(len(v) for v in _expected_figures(fixture_out).values())
+
+
+def test_build_report_rejects_a_missing_directory(tmp_path):
+    from iicontrol.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="is not a directory"):
+        build_report(tmp_path / "nope")
+
+
+@pytest.mark.parametrize(
+    ("source", "expected"),
+    [
+        ("# Title", '<h1 id="md-title">Title</h1>'),
+        ("| a | b |\n|---|---|\n| `x\\|y` | **z** |", "<td><code>x|y</code></td><td><strong>z</strong></td>"),
+        ("- one\n- two", "<ul><li>one</li><li>two</li></ul>"),
+        ("```\nx < 1\n```", "<pre><code>x &lt; 1</code></pre>"),
+        ("<script>alert(1)</script>", "<p>&lt;script&gt;alert(1)&lt;/script&gt;</p>"),
+        ("[x](javascript:alert(1))", "<p>x)</p>"),
+    ],
+)
+def test_markdown_converter(source, expected):
+    assert expected in markdown_to_html(source)
+
+
+def test_errata_section_embeds_docs_errata(report):
+    errata = Path(iicontrol.__file__).resolve().parents[2] / "docs" / "errata.md"
+    if not errata.is_file():
+        pytest.skip("docs/errata.md is not in this checkout")
+    first_heading = next(line for line in errata.read_text().splitlines() if line.startswith("#"))
+    assert first_heading.lstrip("#").strip().split()[0] in report.read_text()
+
+
+# --------------------------------------------------------------------------- headless Chromium
+def _browser_paths() -> tuple[str, str] | None:
+    browser = shutil.which("chromium") or (
+        "/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None
+    )
+    driver = shutil.which("chromedriver") or (
+        "/usr/bin/chromedriver" if Path("/usr/bin/chromedriver").exists() else None
+    )
+    return (browser, driver) if browser and driver else None
+
+
+@pytest.fixture
+def chromium(tmp_path, monkeypatch):
+    paths = _browser_paths()
+    if paths is None:
+        message = "chromium and chromium-driver are not installed (apt-get install chromium chromium-driver)"
+        if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+            pytest.fail(f"CI is set but {message}")
+        pytest.skip(message)
+    webdriver = pytest.importorskip("selenium.webdriver")
+    from selenium.webdriver.chrome.service import Service
+
+    monkeypatch.setenv("SE_OFFLINE", "true")  # selenium manager must not try to download anything
+    options = webdriver.ChromeOptions()
+    options.binary_location = paths[0]
+    for flag in (*BROWSER_FLAGS, f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1400,1000"):
+        options.add_argument(flag)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(executable_path=paths[1]), options=options)
+    driver.set_page_load_timeout(120)
+    yield driver
+    driver.quit()
+
+
+@pytest.mark.browser
+def test_report_in_headless_chromium(chromium, report, fixture_out, tmp_path):
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    chromium.get(report.resolve().as_uri())
+    WebDriverWait(chromium, 60).until(lambda d: d.execute_script("return document.readyState") == "complete")
+    if HAVE_PLOTLY:  # each 3D view renders, or (no WebGL) says so and keeps the static figure
+        WebDriverWait(chromium, 60).until(
+            lambda d: d.execute_script(
+                "return [...document.querySelectorAll('.traj3d')].every(e => e.hasAttribute('data-rendered'))"
+            )
+        )
+    ids = set(chromium.execute_script("return [...document.querySelectorAll('[id]')].map(e => e.id)"))
+    assert not [s for s in SECTIONS if s not in ids]
+    loaded = chromium.execute_script(
+        "return [...document.images].map(i => [i.closest('figure').dataset.stem,"
+        " i.complete && i.naturalWidth > 0])"
+    )
+    assert len(loaded) == sum(len(v) for v in _expected_figures(fixture_out).values())
+    assert all(ok for _, ok in loaded), [stem for stem, ok in loaded if not ok]
+    if HAVE_PLOTLY:
+        states = chromium.execute_script(
+            "return [...document.querySelectorAll('.traj3d')].map(e => e.getAttribute('data-rendered'))"
+        )
+        assert len(states) == len(SCENARIOS) and set(states) <= {"yes", "no"}
+    shot = tmp_path / "report.png"
+    assert chromium.save_screenshot(str(shot))
+    assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    errors = [e for e in chromium.get_log("browser") if e.get("level") == "SEVERE"]
+    assert not errors, errors
