@@ -27,6 +27,8 @@ from .params import PLANT_PARAM_NAMES
 
 UNCERTAINTY_KEYS = np.array([signal_key(f"uncertainty.{n}") for n in PLANT_PARAM_NAMES], dtype=np.int64)
 _EMPTY_TABLE = np.zeros((1, 10))
+#: Largest time-series buffer one batch may allocate, bytes.
+MAX_TIMESERIES_BYTES = 4 * 2**30
 
 
 def build_element(cfg: QuadrotorConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -160,6 +162,12 @@ def run_kernel(
     if keep is None:  # SPEC 6.14: large batches keep metrics only unless asked
         keep = len(configs) <= 100
     n_save = n_steps // first.save_every + 1 if keep else 0
+    need = len(configs) * n_save * L.LOG_SIZE * 8
+    if need > MAX_TIMESERIES_BYTES:
+        raise ConfigError(
+            f"sim.save_every: keeping {n_save} rows x {len(configs)} elements needs {need / 2**30:.1f} GiB "
+            f"(limit {MAX_TIMESERIES_BYTES / 2**30:.0f} GiB); raise sim.save_every or set sim.keep_timeseries = false"
+        )
     TS = np.zeros((len(configs), n_save, L.LOG_SIZE))
     MET = np.zeros((len(configs), L.METRIC_SIZE))
     tab = get_tableau(first.integrator)

@@ -361,11 +361,14 @@ def _side(entry: Any, scenario: str) -> Measured | None:
     )
 
 
-def _block_text(block: Mapping[str, Any], skip: tuple[str, ...] = ("holds", "label", "text")) -> str:
-    """``key = value`` text of a runner's tuning block (scalars and short lists only)."""
+def _block_text(block: Mapping[str, Any], label: str, runs: Iterable[str]) -> str:
+    """Text ``key = value; ...`` of a runner's tuning block (scalars, short lists; not label or runs)."""
+    names = set(runs)
     parts = []
     for key, value in block.items():
-        if key in skip or isinstance(value, Mapping):
+        if key in ("holds", "label", "text", "comparison") or isinstance(value, Mapping):
+            continue
+        if isinstance(value, str) and (value == label or value in names):
             continue
         if isinstance(value, list) and (len(value) > 6 or any(isinstance(v, (Mapping, list)) for v in value)):
             continue
@@ -394,7 +397,7 @@ def _runner_tuning(block: Mapping[str, Any], label: str, out: ScenarioOutput, be
         mark = {True: "holds", False: "reversed", None: "not comparable"}[holds]
         text = f"{a.describe(_short(a.run, b.run))} vs {b.describe(_short(b.run, a.run))} ({mark})"
     else:
-        text = _block_text(block) or "—"
+        text = _block_text(block, label, out.metrics) or "—"
     return TuningResult(label, holds, sides, text)
 
 

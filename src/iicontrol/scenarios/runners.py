@@ -99,6 +99,18 @@ def write_variant_outputs(
     """Write every variant directory, the comparison figures and ``summary.json`` (staged, atomic)."""
     if request.out is None:
         return
+    previous = Path(request.out) / "summary.json"
+    if previous.is_file():  # a subset of variants rerun: keep the others' entries
+        import json
+
+        try:
+            old = json.loads(previous.read_text())
+        except (OSError, ValueError):
+            old = {}
+        if old.get("scenario") == summary.get("scenario") and isinstance(old.get("variants"), dict):
+            merged = {k: v for k, v in old["variants"].items() if (Path(request.out) / k).is_dir()}
+            merged.update(summary["variants"])
+            summary = {**summary, "variants": merged}
     with staged_output(request.out) as tmp:
         for name, res in results.items():
             res.write_into(tmp / name, fmt=request.fmt, figures=True)
