@@ -10,7 +10,8 @@ Each executor first runs a small warm-up sweep (loading the compiled kernel into
 processes, reported separately), then the timed sweep into a fresh directory. The two
 tables are compared bit for bit, and resumability is shown by rerunning the local sweep
 (every chunk skipped) and by deleting one chunk file and rerunning (only it is simulated).
-Results go to ``benchmarks/results/sweep.json``.
+The 1-minute load average before and after each timed sweep is recorded: on a shared
+machine, other processes' load lowers both numbers. Results go to ``benchmarks/results/sweep.json``.
 """
 
 from __future__ import annotations
@@ -42,9 +43,11 @@ AMPLITUDES = 50
 
 
 def timed(label: str, **kwargs) -> tuple[dict, pd.DataFrame]:
+    load_before = os.getloadavg()[0]
     start = time.perf_counter()
     outcome = run_sweep("ch5-nominal", **kwargs)
     wall = time.perf_counter() - start
+    load_after = os.getloadavg()[0]
     s = outcome.summary()
     print(
         f"{label:14s} {s['runs']:6d} runs {wall:8.1f} s  {s['vehicle_steps'] / wall:12,.0f} vehicle-steps/s"
@@ -60,6 +63,7 @@ def timed(label: str, **kwargs) -> tuple[dict, pd.DataFrame]:
         "vehicle_steps": s["vehicle_steps"],
         "vehicle_steps_per_s": s["vehicle_steps"] / wall if wall > 0 else None,
         "runs_per_s": s["runs_simulated"] / wall if wall > 0 else None,
+        "load_average_1min_before_after": [load_before, load_after],
     }, outcome.table
 
 

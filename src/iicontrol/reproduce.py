@@ -432,10 +432,14 @@ def _record(
                 "wall_s": run.wall_s,
             },
         )
-        emit(f"{run.name}: done in {run.wall_s:.1f} s ({len(run.variants)} variants)")
+        emit(f"{run.name}: done in {run.wall_s:.1f} s ({_plural(len(run.variants), 'variant')})")
     else:
         run.state = "error"
         emit(f"{run.name}: error after {run.wall_s:.1f} s: {run.error}")
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
 def _clear_fingerprint(out: Path, name: str) -> None:
@@ -459,7 +463,7 @@ def _run_serial(
     for run in todo:
         weight = float(max(len(run.variants), 1))
         _clear_fingerprint(out, run.name)
-        emit(f"{run.name}: running {len(run.variants)} variants")
+        emit(f"{run.name}: running {_plural(len(run.variants), 'variant')}")
         bar.show(run.name, done)
         previous = runners.PROGRESS_HOOK
         runners.PROGRESS_HOOK = _RunnerProgress(bar, run.name, done, weight)

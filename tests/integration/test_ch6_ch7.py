@@ -120,7 +120,7 @@ def test_ch7_runs_every_variant_with_adaptive_metrics_and_the_claim(ch7_outcome)
             assert set(m["true_final"]) == {"k_r_p", "k_r_q", "k_r_r"}
     (claim,) = summary["claims"]
     assert claim["verdict"] in VERDICTS and claim["verdict_at_shipped_tuning"] in VERDICTS
-    assert {c["l1"] for c in claim["comparisons"]} == {
+    assert {c["l1"] for c in claim["comparisons"] if "l1" in c} == {
         "l1-adaptive",
         "l1-adaptive-matched",
         "l1-adaptive-offset",

@@ -7,10 +7,9 @@ stops on its own at divergence (SPEC 6.3), keeping its data up to that point.
 Metrics (SPEC 6.9, 6.12) are accumulated inside the loop by the trapezoid rule,
 so memory does not grow with B × steps when time series are not kept.
 
-Cache caveat: numba keys each cached function on the content of its own source
-file only, so an edit to a callee module (``closed_loop.py``, ``model.py``,
-``layout.py``, ...) is not seen by the cached kernels of this file until this
-file changes or ``~/.cache/iicontrol/numba`` is cleared.
+Numba keys each cached function on its own source file only; the package
+therefore caches in one folder per fingerprint of all compiled sources
+(``iicontrol/__init__.py``), so an edited callee never reuses a stale kernel.
 """
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ Chapters with no scenario output still get their section, saying so.
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -78,8 +78,31 @@ def default_errata_path() -> Path | None:
 
 
 # --------------------------------------------------------------------------- sections
+def overview_rows(out: Path, outputs: Sequence[ScenarioOutput]) -> list[dict[str, Any]]:
+    """Build the overview rows: the scenario directories as they are now.
+
+    Wall time, reuse and errors come from ``out/summary.csv`` when ``iicontrol reproduce``
+    wrote one; scenarios that failed there appear as ``error`` rows.
+    """
+    info: dict[str, dict[str, Any]] = {}
+    for row in read_summary_csv(out / "summary.csv"):
+        name = row.get("scenario", "")
+        if name and name not in info:
+            chapter = row.get("chapter", "")
+            info[name] = {
+                "chapter": int(chapter) if chapter.isdigit() else None,
+                "wall_s": float(row["wall_s"]) if row.get("wall_s") else None,
+                "cached": row.get("cached") == "true",
+                "error": row.get("error") or None,
+            }
+    names = {o.name: o.chapter for o in outputs}
+    names.update({n: i["chapter"] for n, i in info.items() if n not in names})
+    order = sorted(names, key=lambda n: (names[n] if names[n] is not None else 99, n))
+    return summary_rows(outputs, {n: info.get(n, {"chapter": names[n]}) for n in order})
+
+
 def _overview(out: Path, outputs: Sequence[ScenarioOutput]) -> str:
-    rows: list[Mapping[str, Any]] = read_summary_csv(out / "summary.csv") or summary_rows(outputs)
+    rows = overview_rows(out, outputs)
     statuses: dict[str, int] = {}
     for row in rows:
         statuses[str(row.get("status") or "ok")] = statuses.get(str(row.get("status") or "ok"), 0) + 1

@@ -28,7 +28,9 @@ disturbance realisation for all), then adds to each variant's ``metrics.json``:
 
 ``summary.json["claims"]`` measures the thesis's "L1 gives the smoother control
 signal" (total variation ``tv_tau``, SPEC 6.9) at the thesis-style tuning, at equal
-attitude-error bandwidth (``l1-adaptive-matched``) and from the offset start.
+attitude-error bandwidth (``l1-adaptive-matched``) and from the offset start, plus a
+metrics-only sweep of the L1 adaptation gain Γ (``extra.l1_gamma_sweep``):
+``verdict_at_shipped_tuning`` covers the variants, ``verdict`` all comparisons.
 """
 
 from __future__ import annotations
