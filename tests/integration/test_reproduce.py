@@ -228,6 +228,10 @@ def _out(name: str, metrics: dict[str, dict], summary: dict | None = None) -> Sc
         ([None, None], 2, "not run"),
         ([True], 1, "confirmed"),
         ([False], 1, "refuted"),
+        (["tie", "tie"], 2, "no difference"),
+        (["holds", "tie"], 2, "depends on tuning"),
+        (["reversed", "tie"], 2, "depends on tuning"),
+        (["tie", None], 2, "partial"),
     ],
 )
 def test_verdict_rules(holds, n, verdict):
@@ -256,6 +260,13 @@ def test_ordering_claim_confirmed_refuted_and_matched_fallback():
     only_thesis = _out("s", {"a": {"tv_tau": 1.0}, "b": {"tv_tau": 2.0}})
     assert evaluate_claim(CHATTER, {"s": only_thesis}).verdict == "partial"
     assert evaluate_claim(CHATTER, {}).verdict == "not run"
+
+
+def test_values_within_one_percent_tie():
+    close = _out("s", {"a": {"tv_tau": 1.000}, "b": {"tv_tau": 1.005}, "a-matched": {"tv_tau": 0.996}})
+    result = evaluate_claim(CHATTER, {"s": close})
+    assert [t.outcome for t in result.tunings] == ["tie", "tie"] and result.verdict == "no difference"
+    assert "equal within 1%" in result.tunings[0].text
 
 
 def test_divergence_outranks_the_metric():

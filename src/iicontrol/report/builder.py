@@ -190,7 +190,8 @@ def _claims(claims: Sequence[ClaimResult]) -> str:
         "at the matched "
         "tuning; <em>refuted</em>: reversed at both; <em>depends on tuning</em>: otherwise; "
         "<em>partial</em>: only "
-        "the thesis's tuning was run; <em>not run</em>: the scenario has not been run. A run that ends "
+        "the thesis's tuning was run; <em>no difference</em>: equal within 1 % at every tuning; "
+        "<em>not run</em>: the scenario has not been run. A run that ends "
         "<code>ok</code> beats one that diverged, whatever the metric.</p>"
     )
     return (

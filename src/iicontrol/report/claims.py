@@ -6,7 +6,9 @@ Verdicts (issue 7, SPEC section 5):
   ordering holds at the thesis's tuning and at the matched tuning, *refuted* when
   it is reversed at both, and *depends on tuning* otherwise; when only one tuning
   was run the verdict is *partial* ("thesis tuning only"); when neither was run,
-  *not run*; when the runs exist but lack the metric, *not comparable*;
+  *not run*; when the runs exist but lack the metric, *not comparable*; when the two
+  sides agree within :data:`TIE_RTOL` (1 %) at every tuning, *no difference* (a tie
+  counts as neither holding nor reversed);
 - a **bound** claim ("both track accurately") is confirmed when every listed run
   ends ``ok`` with the metric below the stated bound (our reading of the thesis's
   words, printed in the table), refuted otherwise;
@@ -50,7 +52,18 @@ from .collect import ScenarioOutput
 Ref = tuple[str, str]
 """(scenario, variant)."""
 
-VERDICTS = ("confirmed", "refuted", "depends on tuning", "partial", "not comparable", "not run")
+VERDICTS = (
+    "confirmed",
+    "refuted",
+    "depends on tuning",
+    "no difference",
+    "partial",
+    "not comparable",
+    "not run",
+)
+
+TIE_RTOL = 0.01
+"""Two values within this relative difference are a tie: neither side is better (1 %)."""
 
 
 @dataclass(frozen=True)
@@ -80,6 +93,7 @@ class Claim:
         aggregate: For list-valued metrics (per axis): ``mean`` or ``maxabs``.
         null_value: Value of a metric present as ``null`` (e.g. ``inf`` for "no instability
             found up to the largest amplitude tried"); None: null means not available.
+        rtol: Relative difference below which two values tie (ordering claims).
         note: How we read the claim (bounds, metric choice).
         replaced_by: Ids of runner-written claims (``summary.json["claims"]``) that measure the
             same thing more completely and take this claim's place when present.
@@ -97,6 +111,7 @@ class Claim:
     bound: float | None = None
     aggregate: str = "mean"
     null_value: float | None = None
+    rtol: float = TIE_RTOL
     note: str = ""
     replaced_by: tuple[str, ...] = ()
 
@@ -142,6 +157,14 @@ class TuningResult:
     holds: bool | None
     sides: list[Measured] = field(default_factory=list)
     text: str = ""
+    tie: bool = False
+
+    @property
+    def outcome(self) -> str | None:
+        """``holds``, ``reversed``, ``tie`` or None (not run, not comparable)."""
+        if self.tie:
+            return "tie"
+        return None if self.holds is None else ("holds" if self.holds else "reversed")
 
 
 @dataclass
@@ -247,18 +270,20 @@ def _first(outputs: Mapping[str, ScenarioOutput], refs: Iterable[Ref], claim: Cl
     return None
 
 
-def _better(a: Measured, b: Measured, better: str) -> bool | None:
-    """Whether ``a`` beats ``b`` (None when they cannot be compared)."""
+def _compare(a: Measured, b: Measured, better: str, rtol: float = TIE_RTOL) -> str | None:
+    """Compare two runs: ``holds`` (``a`` is better), ``reversed``, ``tie`` (within ``rtol``) or None."""
     a_div, b_div = a.status == "diverged", b.status == "diverged"
     if a_div != b_div:
-        return b_div
-    if a_div and b_div:
-        if a.diverged_at is None or b.diverged_at is None:
-            return None
-        return a.diverged_at > b.diverged_at
-    if a.value is None or b.value is None or a.value == b.value:
-        return None  # not comparable, or a tie: the claimed superiority is not shown either way
-    return a.value > b.value if better == "higher" else a.value < b.value
+        return "holds" if b_div else "reversed"
+    if a_div and b_div:  # the later divergence is the better run
+        x, y, higher = a.diverged_at, b.diverged_at, True
+    else:
+        x, y, higher = a.value, b.value, better == "higher"
+    if x is None or y is None:
+        return None
+    if x == y or (math.isfinite(x) and math.isfinite(y) and abs(x - y) <= rtol * max(abs(x), abs(y))):
+        return "tie"
+    return "holds" if (x > y) == higher else "reversed"
 
 
 def _short(run: str, other: str) -> str:
@@ -281,21 +306,20 @@ def _evaluate_ordering(claim: Claim, outputs: Mapping[str, ScenarioOutput]) -> l
         if a is None or b is None:
             results.append(TuningResult(tuning.label, None, [s for s in (a, b) if s is not None], "not run"))
             continue
-        if claim.kind == "stability":
-            holds: bool | None = a.status == "ok" and b.status == "diverged"
-        else:
-            holds = _better(a, b, claim.better)
         na, nb = _short(a.run, b.run), _short(b.run, a.run)
         if claim.kind == "stability":
+            holds = a.status == "ok" and b.status == "diverged"
             text = f"{a.describe_status(na)} vs {b.describe_status(nb)} ({'holds' if holds else 'fails'})"
             results.append(TuningResult(tuning.label, holds, [a, b], text))
             continue
-        sep = {True: ">" if claim.better == "higher" else "<", False: "vs", None: "vs"}[holds]
-        mark = {True: "holds", False: "reversed", None: "not comparable"}[holds]
-        if holds is None and a.value is not None and a.value == b.value and a.status == b.status:
-            mark = "equal"
+        outcome = _compare(a, b, claim.better, claim.rtol)
+        sep = (">" if claim.better == "higher" else "<") if outcome == "holds" else "vs"
+        mark = {"holds": "holds", "reversed": "reversed", "tie": f"equal within {claim.rtol:.0%}"}.get(
+            str(outcome), "not comparable"
+        )
         text = f"{a.describe(na)} {sep} {b.describe(nb)} ({mark})"
-        results.append(TuningResult(tuning.label, holds, [a, b], text))
+        holds_: bool | None = None if outcome in (None, "tie") else outcome == "holds"
+        results.append(TuningResult(tuning.label, holds_, [a, b], text, tie=outcome == "tie"))
     return results
 
 
@@ -304,7 +328,6 @@ def _evaluate_bound(claim: Claim, outputs: Mapping[str, ScenarioOutput]) -> list
     sides = [m for m in found if m is not None]
     if not sides or len(sides) < len(found):
         return [TuningResult("thesis", None, sides, "not run" if not sides else "some runs missing")]
-        return [TuningResult("thesis", None, [], "not run")]
     bound = claim.bound if claim.bound is not None else math.inf
     shown = "; ".join(s.describe() for s in sides)
     if any(s.status == "diverged" for s in sides):
@@ -317,19 +340,27 @@ def _evaluate_bound(claim: Claim, outputs: Mapping[str, ScenarioOutput]) -> list
     return [TuningResult("thesis", holds, sides, f"{shown} (bound {fmt_number(bound)}: {mark})")]
 
 
-def verdict_of(holds: Sequence[bool | None], n_tunings: int) -> str:
-    """Verdict from the per-tuning outcomes (None: not run or not comparable)."""
-    known = [h for h in holds if h is not None]
+def verdict_of(outcomes: Sequence[bool | str | None], n_tunings: int) -> str:
+    """Return the verdict from the per-tuning outcomes.
+
+    Args:
+        outcomes: Per tuning ``True``/``"holds"``, ``False``/``"reversed"``, ``"tie"``, or
+            None (not run or not comparable).
+        n_tunings: Tunings the claim defines.
+
+    """
+    mapped = ["holds" if o is True else "reversed" if o is False else o for o in outcomes]
+    known = [o for o in mapped if o is not None]
     if not known:
         return "not run"
-    if n_tunings <= 1:
-        return "confirmed" if known[0] else "refuted"
-    if len(known) < n_tunings:
+    if n_tunings > 1 and len(known) < n_tunings:
         return "partial"
-    if all(known):
+    if all(o == "holds" for o in known):
         return "confirmed"
-    if not any(known):
+    if all(o == "reversed" for o in known):
         return "refuted"
+    if all(o == "tie" for o in known):
+        return "no difference"
     return "depends on tuning"
 
 
@@ -341,7 +372,7 @@ def evaluate_claim(claim: Claim, outputs: Mapping[str, ScenarioOutput]) -> Claim
     else:
         tunings = _evaluate_ordering(claim, outputs)
         n = len(claim.tunings)
-    verdict = verdict_of([t.holds for t in tunings], n)
+    verdict = verdict_of([t.outcome for t in tunings], n)
     if verdict == "not run" and any(t.sides for t in tunings):
         verdict = "not comparable"  # the runs exist but lack the metric (e.g. too short for its window)
     return ClaimResult(claim.id, claim.text, claim.thesis, claim.metric, verdict, tunings, claim.note)
@@ -382,8 +413,10 @@ def _runner_tuning(block: Mapping[str, Any], label: str, out: ScenarioOutput, be
     """One tuning of a runner-written claim: the documented format, or any block with ``holds``."""
     a, b = _side(block.get("claimed"), out.name), _side(block.get("versus"), out.name)
     holds = block.get("holds")
+    tie = False
     if not isinstance(holds, bool):
-        holds = _better(a, b, better) if a is not None and b is not None else None
+        outcome = _compare(a, b, better) if a is not None and b is not None else None
+        holds, tie = (None if outcome in (None, "tie") else outcome == "holds"), outcome == "tie"
     sides = [x for x in (a, b) if x is not None]
     if not sides:  # runs named in the block (e.g. {"ii": "ii-adaptive", "l1": "l1-adaptive"})
         sides = [
@@ -394,11 +427,11 @@ def _runner_tuning(block: Mapping[str, Any], label: str, out: ScenarioOutput, be
     if "text" in block:
         text = str(block["text"])
     elif a is not None and b is not None:
-        mark = {True: "holds", False: "reversed", None: "not comparable"}[holds]
+        mark = "equal within 1%" if tie else {True: "holds", False: "reversed", None: "not comparable"}[holds]
         text = f"{a.describe(_short(a.run, b.run))} vs {b.describe(_short(b.run, a.run))} ({mark})"
     else:
         text = _block_text(block, label, out.metrics) or "—"
-    return TuningResult(label, holds, sides, text)
+    return TuningResult(label, holds, sides, text, tie=tie)
 
 
 def parse_runner_claims(out: ScenarioOutput) -> list[ClaimResult]:
@@ -447,7 +480,7 @@ def parse_runner_claims(out: ScenarioOutput) -> list[ClaimResult]:
         tunings = [_runner_tuning(block, label, out, better) for label, block in blocks]
         verdict = str(entry.get("verdict", "")).strip().lower()
         if verdict not in VERDICTS:
-            verdict = verdict_of([t.holds for t in tunings], max(len(tunings), 1))
+            verdict = verdict_of([t.outcome for t in tunings], max(len(tunings), 1))
         results.append(
             ClaimResult(
                 id=str(entry.get("id", f"{out.name}-{n + 1}")),

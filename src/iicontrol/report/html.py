@@ -43,6 +43,7 @@ pre { background:var(--soft); padding:8px; overflow-x:auto; }
 .v-refuted, .s-diverged, .s-error { background:#ffe3e3; color:#8a1c1c; border-color:#f1a9a9; }
 .v-depends-on-tuning { background:#fff3c4; color:#7a4d00; border-color:#f0d37a; }
 .v-partial { background:#e6f0ff; color:#1d3f73; border-color:#a9c4f1; }
+.v-no-difference { background:#f0ebff; color:#47307a; border-color:#cbbdf0; }
 .v-not-run, .v-not-comparable, .s-not-run { background:#eef0f3; color:#5b6470; border-color:#d8dee4; }
 .scenario { border:1px solid var(--line); border-radius:6px; padding:4px 16px 10px; margin:14px 0; }
 .figures { display:grid; grid-template-columns: repeat(auto-fill, minmax(520px, 1fr)); gap:12px; }

@@ -183,7 +183,10 @@ def claims_entry(thesis: dict[str, Any], matched: dict[str, Any], tradeoff: Any)
     """
     holds_thesis = _claim_holds(thesis["ii"], thesis["luenberger"])
     holds_matched = _claim_holds(matched["ii"], matched["luenberger"])
-    if holds_thesis and holds_matched:
+    measured = [_mean_std(d[k]) for d in (thesis, matched) for k in ("ii", "luenberger")]
+    if not all(math.isfinite(v) for v in measured):
+        verdict = "not comparable"  # runs too short for the t >= 5 s error statistics
+    elif holds_thesis and holds_matched:
         verdict = "confirmed"
     elif not holds_thesis and not holds_matched:
         verdict = "refuted"
