@@ -39,8 +39,18 @@ def _rhs(t, s, out):
     phi, theta, psi, p, q, r = s[6], s[7], s[8], s[9], s[10], s[11]
     c, sn = math.cos(OMEGA * t), math.sin(OMEGA * t)
     kappa = KT / M
-    u0 = -RADIUS * OMEGA * OMEGA * c + KD_POS * (-RADIUS * OMEGA * sn - vx) + KP_POS * (RADIUS * c - x) + kappa * vx
-    u1 = -RADIUS * OMEGA * OMEGA * sn + KD_POS * (RADIUS * OMEGA * c - vy) + KP_POS * (RADIUS * sn - y) + kappa * vy
+    u0 = (
+        -RADIUS * OMEGA * OMEGA * c
+        + KD_POS * (-RADIUS * OMEGA * sn - vx)
+        + KP_POS * (RADIUS * c - x)
+        + kappa * vx
+    )
+    u1 = (
+        -RADIUS * OMEGA * OMEGA * sn
+        + KD_POS * (RADIUS * OMEGA * c - vy)
+        + KP_POS * (RADIUS * sn - y)
+        + kappa * vy
+    )
     u2 = KD_POS * (CLIMB - vz) + KP_POS * (CLIMB * t - z) + kappa * vz + G
     norm = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
     theta_d = math.atan2(u0, u2)
@@ -90,6 +100,14 @@ def _run_one(s, k1, k2, k3, k4, w, dt, n_steps):
     return e_max
 
 
+@njit(cache=True, error_model="numpy")
+def run_pd_serial(S, dt, n_steps, out):
+    """:func:`run_pd` on the calling thread (B = 1: no parallel-region start-up, as in the engine)."""
+    for b in range(S.shape[0]):
+        work = np.empty((5, 12))
+        out[b] = _run_one(S[b], work[0], work[1], work[2], work[3], work[4], dt, n_steps)
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def run_pd(S, dt, n_steps, out):
     """Integrate every row of ``S`` (shape (B, 12), changed in place); ``out[b]`` = max position error."""
@@ -107,16 +125,19 @@ def initial_states(batch: int) -> np.ndarray:
 
 def measure(batch: int, duration: float, dt: float, repeats: int = 1) -> dict:
     """Compile, then time ``repeats`` runs; returns the best run's throughput."""
+    import numba
+
     n_steps = int(round(duration / dt))
+    runner = run_pd if batch > 1 and numba.get_num_threads() > 1 else run_pd_serial
     t0 = time.perf_counter()
-    run_pd(initial_states(1), dt, 1, np.zeros(1))
+    runner(initial_states(2), dt, 1, np.zeros(2))
     compile_s = time.perf_counter() - t0
     best = math.inf
     err = np.zeros(batch)
     for _ in range(repeats):
         S = initial_states(batch)
         t0 = time.perf_counter()
-        run_pd(S, dt, n_steps, err)
+        runner(S, dt, n_steps, err)
         best = min(best, time.perf_counter() - t0)
     return {
         "B": batch,

@@ -496,6 +496,8 @@ def run_sweep(
     """
     import pandas as pd
 
+    from .executors import SweepProgress, run_dask
+
     if executor not in EXECUTORS:
         raise ConfigError(f"--executor: unknown executor {executor!r}; allowed: {', '.join(EXECUTORS)}")
     if scheduler is not None and executor != "dask":
@@ -515,7 +517,7 @@ def run_sweep(
     dts = {k: plan.configs[k * plan.chunk_size].sim.dt for k in range(plan.n_chunks)}
     steps = 0
     start = time.perf_counter()
-    tracker = _Tracker(progress, plan, done, out_path)
+    tracker = SweepProgress(progress, plan, done)
 
     def store(k: int, table) -> None:
         nonlocal steps
@@ -541,7 +543,7 @@ def run_sweep(
                         continue
                     store(k, table)
             else:
-                _run_dask(plan, pending, fails, scheduler, workers, store, failures, tracker)
+                run_dask(plan, pending, fails, scheduler, workers, store, failures, tracker)
         except KeyboardInterrupt:
             raise SweepInterrupted(len(done) + len(ran), plan.n_chunks, out_path) from None
     wall = time.perf_counter() - start
@@ -566,99 +568,3 @@ def run_sweep(
         write_json(out_path / MANIFEST, {"fingerprint": plan.fingerprint, "status": "complete",
                                          **plan.definition(), "last_run": outcome.summary()})  # fmt: skip
     return outcome
-
-
-def _run_dask(plan, pending, fails, scheduler, workers, store, failures, tracker) -> None:
-    """Submit the pending chunks to a Dask cluster and store them as they complete."""
-    try:
-        from dask.distributed import Client, LocalCluster, as_completed
-    except ImportError:  # pragma: no cover - dask is an optional dependency
-        raise ConfigError(
-            "--executor dask: dask.distributed is not installed (pip install 'iicontrol[dask]')"
-        ) from None
-    cluster = None
-    if scheduler is None:
-        n = workers or os.cpu_count() or 1
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
-        client = Client(cluster)
-    else:
-        try:
-            client = Client(scheduler, timeout="20s")
-        except (OSError, TimeoutError) as exc:
-            raise ConfigError(f"--scheduler: cannot connect to {scheduler!r}: {exc}") from None
-    futures = {}
-    try:
-        for k in pending:
-            cfgs, meta = plan.chunk(k)
-            fut = client.submit(run_chunk, k, cfgs, meta, fail=k in fails, numba_threads=1,
-                                key=f"iicontrol-sweep-{plan.fingerprint[:12]}-{k}", pure=False)  # fmt: skip
-            futures[fut] = k
-        for fut in as_completed(list(futures)):
-            k = futures[fut]
-            try:
-                table = fut.result()
-            except Exception as exc:  # noqa: BLE001
-                failures[k] = f"{type(exc).__name__}: {exc}"
-                tracker.chunk_failed()
-                continue
-            store(k, table)
-    finally:
-        for fut in futures:
-            fut.cancel()
-        client.close()
-        if cluster is not None:
-            cluster.close()
-
-
-class _Tracker:
-    """Rich progress bar of a sweep: runs done, diverged, failed chunks, rate (or nothing)."""
-
-    def __init__(self, enabled: bool, plan: SweepPlan, done: set[int], out: Path | None) -> None:
-        self.enabled = enabled
-        self.total = len(plan.configs)
-        self.initial = sum(len(plan.chunk(k)[0]) for k in done)
-        self.diverged = 0
-        self.failed = 0
-        self.runs_now = 0
-        self.start = time.perf_counter()
-        self.progress = None
-        self.task = None
-        self.title = f"sweep {plan.scenario}"
-
-    def __enter__(self):
-        if self.enabled:
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-            self.progress = Progress(
-                TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                TextColumn("runs · {task.fields[diverged]} diverged · {task.fields[failed]} chunks failed · "
-                           "{task.fields[rate]}"), TimeElapsedColumn(),
-            )  # fmt: skip
-            self.progress.__enter__()
-            self.task = self.progress.add_task(self.title, total=self.total, completed=self.initial,
-                                               diverged=0, failed=0, rate="")  # fmt: skip
-        return self
-
-    def __exit__(self, *exc):
-        if self.progress is not None:
-            self.progress.__exit__(*exc)
-        return False
-
-    def _refresh(self, advance: int = 0) -> None:
-        if self.progress is None:
-            return
-        elapsed = time.perf_counter() - self.start
-        rate = f"{self.runs_now / elapsed:.1f} runs/s" if elapsed > 0 and self.runs_now else ""
-        self.progress.update(
-            self.task, advance=advance, diverged=self.diverged, failed=self.failed, rate=rate
-        )
-
-    def chunk_done(self, table) -> None:
-        n = len(table)
-        self.runs_now += n
-        self.diverged += int((table["status"] == "diverged").sum())
-        self._refresh(n)
-
-    def chunk_failed(self) -> None:
-        self.failed += 1
-        self._refresh()

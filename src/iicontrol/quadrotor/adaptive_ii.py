@@ -20,7 +20,7 @@ from __future__ import annotations
 from numba import njit
 
 from ..layout import P
-from .model import I_IX, I_IY, I_IZ, body_rates_from_euler_rates
+from .model import I_IX, I_IY, I_IZ, body_rates_from_euler_rates_trig, euler_trig
 
 _GK = P["adapt_gamma_kr"]
 _GD = P["adapt_gamma_d"]
@@ -30,12 +30,17 @@ _GE = P["Gamma_eta"]
 _NOM = P["plant_nom"]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def rate_target(prm, eta, nu, eta_d, rate_d):
     """Thesis-literal first-order rate target ``v = −K_B ν2 + K_F r`` (SPEC section 2, (7.7)-(7.8))."""
-    r = body_rates_from_euler_rates(
-        eta[0],
-        eta[1],
+    return rate_target_trig(prm, euler_trig(eta[0], eta[1], 0.0), eta, nu, eta_d, rate_d)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def rate_target_trig(prm, tr, eta, nu, eta_d, rate_d):
+    """:func:`rate_target` with ``tr = euler_trig(η2)`` precomputed."""
+    r = body_rates_from_euler_rates_trig(
+        tr,
         rate_d[0] - prm[_GE] * (eta[0] - eta_d[0]),
         rate_d[1] - prm[_GE + 1] * (eta[1] - eta_d[1]),
         rate_d[2] - prm[_GE + 2] * (eta[2] - eta_d[2]),
@@ -47,7 +52,7 @@ def rate_target(prm, eta, nu, eta_d, rate_d):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def adaptive_estimates(prm, nu, theta_hat):
     """θ̂ + β per axis: returns (k̂_r per axis, d̂ per axis) as two 3-tuples."""
     inert = (prm[_NOM + I_IX], prm[_NOM + I_IY], prm[_NOM + I_IZ])
@@ -60,7 +65,7 @@ def adaptive_estimates(prm, nu, theta_hat):
     return kr, d
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def adaptive_torque(prm, nu, v, cross, est_kr, est_d):
     """τ_a = I_a(v_a − ψ_a − φ_aᵀ est_a) without the gyroscopic part of ψ.
 
@@ -80,7 +85,7 @@ def adaptive_torque(prm, nu, v, cross, est_kr, est_d):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def adaptive_update(prm, nu, h_hat):
     """θ̂̇ = −Γ_a φ_a ĥ_a per axis: returns the 6 derivatives (drag p,q,r; bias p,q,r)."""
     inert = (prm[_NOM + I_IX], prm[_NOM + I_IY], prm[_NOM + I_IZ])

@@ -18,7 +18,7 @@ from numba import njit
 
 from ..adaptive.projection import project3
 from ..layout import P
-from .model import I_IX, I_IY, I_IZ, body_rates_from_euler_rates
+from .model import I_IX, I_IY, I_IZ, body_rates_from_euler_rates_trig, euler_trig
 
 _A = P["l1_a"]
 _KE = P["l1_K_eta"]
@@ -30,19 +30,24 @@ _EPS = P["l1_eps"]
 _NOM = P["plant_nom"]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def l1_rate_reference(prm, eta, eta_d, rate_d):
     """Desired body rate r = J2⁻¹(η2)(X2 − K_η(η2 − η2d)) (SPEC 3.9)."""
-    return body_rates_from_euler_rates(
-        eta[0],
-        eta[1],
+    return l1_rate_reference_trig(prm, euler_trig(eta[0], eta[1], 0.0), eta, eta_d, rate_d)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def l1_rate_reference_trig(prm, tr, eta, eta_d, rate_d):
+    """:func:`l1_rate_reference` with ``tr = euler_trig(η2)`` precomputed."""
+    return body_rates_from_euler_rates_trig(
+        tr,
         rate_d[0] - prm[_KE] * (eta[0] - eta_d[0]),
         rate_d[1] - prm[_KE + 1] * (eta[1] - eta_d[1]),
         rate_d[2] - prm[_KE + 2] * (eta[2] - eta_d[2]),
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def l1_derivatives(prm, nu, xs, r):
     """Derivatives of (x̂, θ̂, σ̂, u_ad) and the predictor error x̃.
 

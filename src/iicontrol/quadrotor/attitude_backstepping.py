@@ -19,7 +19,15 @@ from numba import njit
 
 from ..layout import P
 from .attitude_ii import inertial_compensation
-from .model import I_IX, I_IY, I_IZ, body_rates_from_euler_rates, euler_rate_matrix_transpose_times, euler_rates
+from .model import (
+    I_IX,
+    I_IY,
+    I_IZ,
+    body_rates_from_euler_rates_trig,
+    euler_rate_matrix_transpose_times_trig,
+    euler_rates_trig,
+    euler_trig,
+)
 
 _G1 = P["Gamma1"]
 _G2 = P["Gamma2"]
@@ -27,23 +35,28 @@ _T = P["T"]
 _NOM = P["plant_nom"]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def backstepping_torque(prm, eta, nu, eta_d, rate_d, nu_d, eps):
     """τ of (5.32) without the gyroscopic term, and the derivatives (ν̇2d, ε̇)."""
+    return backstepping_torque_trig(prm, euler_trig(eta[0], eta[1], 0.0), eta, nu, eta_d, rate_d, nu_d, eps)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def backstepping_torque_trig(prm, tr, eta, nu, eta_d, rate_d, nu_d, eps):
+    """:func:`backstepping_torque` with ``tr = euler_trig(η2)`` precomputed."""
     z1 = (eta[0] - eta_d[0], eta[1] - eta_d[1], eta[2] - eta_d[2])
-    nu_v = body_rates_from_euler_rates(
-        eta[0],
-        eta[1],
+    nu_v = body_rates_from_euler_rates_trig(
+        tr,
         rate_d[0] - prm[_G1] * z1[0],
         rate_d[1] - prm[_G1 + 1] * z1[1],
         rate_d[2] - prm[_G1 + 2] * z1[2],
     )
     diff = (nu_d[0] - nu_v[0], nu_d[1] - nu_v[1], nu_d[2] - nu_v[2])
     nu_d_dot = (-prm[_T] * diff[0], -prm[_T + 1] * diff[1], -prm[_T + 2] * diff[2])
-    jd = euler_rates(eta[0], eta[1], diff[0], diff[1], diff[2])
+    jd = euler_rates_trig(tr, diff[0], diff[1], diff[2])
     eps_dot = (-prm[_G1] * eps[0] + jd[0], -prm[_G1 + 1] * eps[1] + jd[1], -prm[_G1 + 2] * eps[2] + jd[2])
     zb = (z1[0] - eps[0], z1[1] - eps[1], z1[2] - eps[2])
-    jt = euler_rate_matrix_transpose_times(eta[0], eta[1], zb[0], zb[1], zb[2])
+    jt = euler_rate_matrix_transpose_times_trig(tr, zb[0], zb[1], zb[2])
     c = inertial_compensation(prm, nu)
     inert = (prm[_NOM + I_IX], prm[_NOM + I_IY], prm[_NOM + I_IZ])
     t0 = inert[0] * (nu_d_dot[0] - jt[0] - prm[_G2] * (nu[0] - nu_d[0])) + c[0]

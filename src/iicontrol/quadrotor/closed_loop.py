@@ -33,10 +33,10 @@ from ..scenarios.signals import (
     standard_normal,
     uniform01,
 )
-from .adaptive_ii import adaptive_estimates, adaptive_torque, adaptive_update, rate_target
-from .adaptive_l1 import l1_derivatives, l1_rate_reference
-from .attitude_backstepping import backstepping_torque
-from .attitude_ii import ii_desired_body_acceleration, ii_torque
+from .adaptive_ii import adaptive_estimates, adaptive_torque, adaptive_update, rate_target_trig
+from .adaptive_l1 import l1_derivatives, l1_rate_reference_trig
+from .attitude_backstepping import backstepping_torque_trig
+from .attitude_ii import ii_desired_body_acceleration_trig, ii_torque_trig
 from .attitude_ii_literal import ii_literal_torque
 from .differentiator import differentiator_acceleration
 from .model import (
@@ -52,17 +52,19 @@ from .model import (
     I_L,
     I_M,
     euler_from_quaternion,
-    euler_rates,
+    euler_rates_trig,
+    euler_trig,
     mixer,
     mixer_inverse,
     net_rotor_speed,
     quaternion_derivative,
     rotational_drift,
-    thrust_axis,
+    rotor_speed_sum,
+    thrust_axis_trig,
     translational_acceleration,
 )
 from .observers import ii_observer_derivative, ii_observer_velocity, luenberger_derivative
-from .position import desired_force_direction, extract_attitude, thrust_command
+from .position import desired_force_direction, extract_attitude, thrust_command_axis
 from .references import helix, setpoint, tabulated
 
 NPL = L.N_PLANT
@@ -77,9 +79,11 @@ _UT = L.P_unc_tau
 
 C_IDEAL, C_II, C_LIT, C_BS, C_IIA, C_L1 = 0, 1, 2, 3, 4, 5
 GYRO_COMPENSATED = (False, True, True, True, True, False)
+#: Controller states each inner loop uses at the start of the CTRL block (the rest keep zero derivative).
+CTRL_STATES = (0, 0, 6, 6, 6, 12)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def true_parameters(t, prm, opt, knots, out):
     """Write the plant's true parameters at time ``t`` into ``out`` (length N_PLANT).
 
@@ -101,7 +105,7 @@ def true_parameters(t, prm, opt, knots, out):
         out[j] = base * (1.0 + v) if prm[_UR + j] != 0.0 else base + v
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def disturbance(t_held, prm, opt):
     """Angular-acceleration disturbance d(t) of (5.45), rad/s² (uniform held, or constant)."""
     kind = opt[L.OPT_DISTURBANCE]
@@ -117,7 +121,7 @@ def disturbance(t_held, prm, opt):
     return d0, d1, d2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _noise3(seed, key, sigma, k, a0, a1, a2):
     if sigma <= 0.0:
         return a0, a1, a2
@@ -128,7 +132,14 @@ def _noise3(seed, key, sigma, k, a0, a1, a2):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _analytic_axis(t, offset, amplitude, w, phase):
+    """Analytic attitude reference of one axis: ``offset + A sin(wt + phase)`` and its two derivatives."""
+    s, c = math.sin(w * t + phase), math.cos(w * t + phase)
+    return offset + amplitude * s, amplitude * w * c, -amplitude * w * w * s
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def attitude_of(x, opt):
     """Euler angles (φ, θ, ψ) from the plant block (Euler or quaternion model).
 
@@ -143,13 +154,13 @@ def attitude_of(x, opt):
     return x[L.ATT], x[L.ATT + 1], x[L.ATT + 2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _unwrap_near(angle, centre):
     """``angle + 2πk`` with the integer k that puts it within π of ``centre``."""
     return angle - 2.0 * math.pi * math.floor((angle - centre) / (2.0 * math.pi) + 0.5)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def reference_at(t, prm, opt, table, half_dt):
     """(η1d, η̇1d, η̈1d, ψd) of the configured reference."""
     kind = opt[L.OPT_REFERENCE]
@@ -160,7 +171,7 @@ def reference_at(t, prm, opt, table, half_dt):
     return tabulated(t, table, half_dt)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def closed_loop_rhs(t, t_held, x, prm, opt, knots, table, half_dt, hold, ptrue, dx, log, do_log):
     """Joint derivative of the quadrotor closed loop at (t, x).
 
@@ -189,11 +200,17 @@ def closed_loop_rhs(t, t_held, x, prm, opt, knots, table, half_dt, hold, ptrue, 
     pos = (x[L.POS], x[L.POS + 1], x[L.POS + 2])
     vel = (x[L.VEL], x[L.VEL + 1], x[L.VEL + 2])
     eta = attitude_of(x, opt)
+    trig = euler_trig(eta[0], eta[1], eta[2])  # trigonometry of η2, evaluated once per call
     nu = (x[L.RATE], x[L.RATE + 1], x[L.RATE + 2])
     rate = prm[L.P_sensor_rate]
     k_s = held_index(t_held, 1.0 / rate)
     y = _noise3(seed, KEY_POSITION_NOISE, prm[L.P_sensor_sigma_pos], k_s, pos[0], pos[1], pos[2])
-    eta_m = _noise3(seed, KEY_ATTITUDE_NOISE, prm[L.P_sensor_sigma_att], k_s, eta[0], eta[1], eta[2])
+    if prm[L.P_sensor_sigma_att] > 0.0:
+        eta_m = _noise3(seed, KEY_ATTITUDE_NOISE, prm[L.P_sensor_sigma_att], k_s, eta[0], eta[1], eta[2])
+        trig_m = euler_trig(eta_m[0], eta_m[1], eta_m[2])
+    else:
+        eta_m = eta
+        trig_m = trig
     nu_m = _noise3(seed, KEY_RATE_NOISE, prm[L.P_sensor_sigma_rate], k_s, nu[0], nu[1], nu[2])
 
     # ---------------------------------------------------------------- observer outputs (SPEC 3.3 inputs)
@@ -222,27 +239,24 @@ def closed_loop_rhs(t, t_held, x, prm, opt, knots, table, half_dt, hold, ptrue, 
     if opt[L.OPT_ATT_REF] == 1:
         off, amp = L.P_att_ref_offset, L.P_att_ref_amplitude
         fr, ph = L.P_att_ref_frequency, L.P_att_ref_phase
-        e_d = [0.0, 0.0, 0.0]
-        r_d = [0.0, 0.0, 0.0]
-        a_d = [0.0, 0.0, 0.0]
-        for a in range(3):
-            w = prm[fr + a]
-            s, c = math.sin(w * t + prm[ph + a]), math.cos(w * t + prm[ph + a])
-            e_d[a] = prm[off + a] + prm[amp + a] * s
-            r_d[a] = prm[amp + a] * w * c
-            a_d[a] = -prm[amp + a] * w * w * s
-        eta_d = (e_d[0], e_d[1], e_d[2])
-        rate_d = (r_d[0], r_d[1], r_d[2])
-        acc_att_d = (a_d[0], a_d[1], a_d[2])
+        e0, r0, a0 = _analytic_axis(t, prm[off], prm[amp], prm[fr], prm[ph])
+        e1, r1, a1 = _analytic_axis(t, prm[off + 1], prm[amp + 1], prm[fr + 1], prm[ph + 1])
+        e2, r2, a2 = _analytic_axis(t, prm[off + 2], prm[amp + 2], prm[fr + 2], prm[ph + 2])
+        eta_d = (e0, e1, e2)
+        rate_d = (r0, r1, r2)
+        acc_att_d = (a0, a1, a2)
     else:
         rate_d = X2
         acc_att_d = X2dot
 
     if ctrl == C_IDEAL:
-        att_cmd = eta_d  # η2 := η2d
+        trig_d = euler_trig(eta_d[0], eta_d[1], eta_d[2])  # η2 := η2d
+        axis_cmd = thrust_axis_trig(trig_d)
+        axis_plant = axis_cmd
     else:
-        att_cmd = eta_m
-    thrust = thrust_command(prm, att_cmd[0], att_cmd[1], att_cmd[2], u0, u1, u2)
+        axis_cmd = thrust_axis_trig(trig_m)
+        axis_plant = axis_cmd if prm[L.P_sensor_sigma_att] <= 0.0 else thrust_axis_trig(trig)
+    thrust = thrust_command_axis(prm, axis_cmd, u0, u1, u2)
     if opt[L.OPT_ATT_REF] == 1 and prm[L.P_att_ref_thrust] > 0.0:
         thrust = prm[L.P_att_ref_thrust]
 
@@ -255,7 +269,7 @@ def closed_loop_rhs(t, t_held, x, prm, opt, knots, table, half_dt, hold, ptrue, 
     v_tgt = (0.0, 0.0, 0.0)
     r_ref = (0.0, 0.0, 0.0)
     if ctrl == C_II:
-        tau0, z_log = ii_torque(prm, eta_m, nu_m, eta_d, rate_d, acc_att_d)
+        tau0, z_log = ii_torque_trig(prm, trig_m, eta_m, nu_m, eta_d, rate_d, acc_att_d)
     elif ctrl == C_LIT:
         xs = x[L.CTRL : L.CTRL + 3]
         xd = x[L.CTRL + 3 : L.CTRL + 6]
@@ -265,21 +279,23 @@ def closed_loop_rhs(t, t_held, x, prm, opt, knots, table, half_dt, hold, ptrue, 
     elif ctrl == C_BS:
         nd = (x[L.CTRL], x[L.CTRL + 1], x[L.CTRL + 2])
         ep = (x[L.CTRL + 3], x[L.CTRL + 4], x[L.CTRL + 5])
-        tau0, nd_dot, ep_dot = backstepping_torque(prm, eta_m, nu_m, eta_d, rate_d, nd, ep)
+        tau0, nd_dot, ep_dot = backstepping_torque_trig(prm, trig_m, eta_m, nu_m, eta_d, rate_d, nd, ep)
         dx[L.CTRL], dx[L.CTRL + 1], dx[L.CTRL + 2] = nd_dot
         dx[L.CTRL + 3], dx[L.CTRL + 4], dx[L.CTRL + 5] = ep_dot
     elif ctrl == C_IIA:
         if opt[L.OPT_TARGET] == 1:
-            v_tgt = rate_target(prm, eta_m, nu_m, eta_d, rate_d)
+            v_tgt = rate_target_trig(prm, trig_m, eta_m, nu_m, eta_d, rate_d)
         else:
-            v_tgt, z_log = ii_desired_body_acceleration(prm, eta_m, nu_m, eta_d, rate_d, acc_att_d)
+            v_tgt, z_log = ii_desired_body_acceleration_trig(
+                prm, trig_m, eta_m, nu_m, eta_d, rate_d, acc_att_d
+            )
         ix, iy, iz = prm[_NOM + I_IX], prm[_NOM + I_IY], prm[_NOM + I_IZ]
         p_, q_, r_ = nu_m
         cross = ((iz - iy) * q_ * r_, (ix - iz) * p_ * r_, (iy - ix) * p_ * q_)
         est_kr, est_d = adaptive_estimates(prm, nu_m, x[L.CTRL : L.CTRL + 6])
         tau0 = adaptive_torque(prm, nu_m, v_tgt, cross, est_kr, est_d)
     elif ctrl == C_L1:
-        r_ref = l1_rate_reference(prm, eta_m, eta_d, rate_d)
+        r_ref = l1_rate_reference_trig(prm, trig_m, eta_m, eta_d, rate_d)
         xh_dot, th_dot, sg_dot, u_dot, xt = l1_derivatives(prm, nu_m, x[L.CTRL : L.CTRL + 12], r_ref)
         for a in range(3):
             dx[L.CTRL + a] = xh_dot[a]
@@ -298,25 +314,42 @@ def closed_loop_rhs(t, t_held, x, prm, opt, knots, table, half_dt, hold, ptrue, 
     gyro = 1.0 if (ctrl == C_II or ctrl == C_LIT or ctrl == C_BS or ctrl == C_IIA) else 0.0
     gq = gyro * ir_n * nu_m[1]
     gp = -gyro * ir_n * nu_m[0]
+    # (4.15)⁻¹ is linear: the rotor forces of τ0 + (g_q Ω, g_p Ω, 0) are f0 + Ω fg, so each pass
+    # below costs four multiply-adds and four square roots
+    f0 = mixer_inverse(tau0[0], tau0[1], tau0[2], thrust, l_n, dy_n)
+    fg = mixer_inverse(gq, gp, 0.0, 0.0, l_n, dy_n)
     if gyro != 0.0:
         n_iter = int(prm[L.P_omega_iterations])
         tol = prm[L.P_omega_tolerance]
+        # Ω ← s Σ±sqrt(max(f0_i + Ω fg_i, 0)/k) (4.14); iterate on S = sΩ (s = ±1), with
+        # a_i = f0_i/k and b_i = s fg_i/k, so that a pass is S ← Σ±sqrt(max(a_i + S b_i, 0))
+        inv_k_n = 1.0 / prm[_NOM + I_K]
+        sk = sign * inv_k_n
+        ga = (f0[0] * inv_k_n, f0[1] * inv_k_n, f0[2] * inv_k_n, f0[3] * inv_k_n)
+        gb = (fg[0] * sk, fg[1] * sk, fg[2] * sk, fg[3] * sk)
+        s_c = 0.0
         for _ in range(n_iter):
-            fc = mixer_inverse(tau0[0] + gq * omega_c, tau0[1] + gp * omega_c, tau0[2], thrust, l_n, dy_n)
-            omega_new = net_rotor_speed(fc[0], fc[1], fc[2], fc[3], prm[_NOM + I_K], sign)
-            done = abs(omega_new - omega_c) < tol
-            omega_c = omega_new
+            c = s_c
+            s_new = rotor_speed_sum(
+                ga[0] + c * gb[0], ga[1] + c * gb[1], ga[2] + c * gb[2], ga[3] + c * gb[3]
+            )
+            done = abs(s_new - s_c) < tol
+            s_c = s_new
             if done:
                 break
+        omega_c = sign * s_c
     tau = (tau0[0] + gq * omega_c, tau0[1] + gp * omega_c, tau0[2])
     if hold[4] != 0.0:
         thrust = hold[0]
         tau = (hold[1], hold[2], hold[3])
-    elif do_log:
-        hold[0], hold[1], hold[2], hold[3] = thrust, tau[0], tau[1], tau[2]
+        f_cmd = mixer_inverse(tau[0], tau[1], tau[2], thrust, l_n, dy_n)
+    else:
+        if do_log:
+            hold[0], hold[1], hold[2], hold[3] = thrust, tau[0], tau[1], tau[2]
+        w = omega_c
+        f_cmd = (f0[0] + w * fg[0], f0[1] + w * fg[1], f0[2] + w * fg[2], f0[3] + w * fg[3])
 
     # ---------------------------------------------------------------- mixer, rotor clipping, plant (3.1)
-    f_cmd = mixer_inverse(tau[0], tau[1], tau[2], thrust, l_n, dy_n)
     f1, f2, f3, f4 = max(f_cmd[0], 0.0), max(f_cmd[1], 0.0), max(f_cmd[2], 0.0), max(f_cmd[3], 0.0)
     clipped = 1.0 if (f_cmd[0] < 0.0 or f_cmd[1] < 0.0 or f_cmd[2] < 0.0 or f_cmd[3] < 0.0) else 0.0
     l_t = ptrue[I_L]
@@ -325,10 +358,7 @@ def closed_loop_rhs(t, t_held, x, prm, opt, knots, table, half_dt, hold, ptrue, 
     omega_p = net_rotor_speed(f1, f2, f3, f4, ptrue[I_K], sign)
     d = disturbance(t_held, prm, opt)
 
-    if ctrl == C_IDEAL:
-        ax, ay, az = thrust_axis(eta_d[0], eta_d[1], eta_d[2])
-    else:
-        ax, ay, az = thrust_axis(eta[0], eta[1], eta[2])
+    ax, ay, az = axis_plant
     acc = translational_acceleration(
         vel[0], vel[1], vel[2], ax, ay, az, thrust_applied, ptrue[I_M], ptrue[I_G], ptrue[I_KT]
     )
@@ -348,7 +378,7 @@ def closed_loop_rhs(t, t_held, x, prm, opt, knots, table, half_dt, hold, ptrue, 
             qd = quaternion_derivative(x[L.ATT], x[L.ATT + 1], x[L.ATT + 2], x[L.ATT + 3], nu[0], nu[1], nu[2])
             dx[L.ATT], dx[L.ATT + 1], dx[L.ATT + 2], dx[L.ATT + 3] = qd
         else:
-            er = euler_rates(eta[0], eta[1], nu[0], nu[1], nu[2])
+            er = euler_rates_trig(trig, nu[0], nu[1], nu[2])
             dx[L.ATT], dx[L.ATT + 1], dx[L.ATT + 2] = er
             dx[L.ATT + 3] = 0.0
 
@@ -375,7 +405,7 @@ def closed_loop_rhs(t, t_held, x, prm, opt, knots, table, half_dt, hold, ptrue, 
 
     # ---------------------------------------------------------------- observers (3.7)
     g_n = prm[_NOM + I_G]
-    ub_axis = thrust_axis(att_cmd[0], att_cmd[1], att_cmd[2])  # measured η2 (η2d for the ideal inner loop)
+    ub_axis = axis_cmd  # J1 e3 of the measured η2 (η2d for the ideal inner loop)
     s_th = thrust / m_n
     u_bar = (ub_axis[0] * s_th, ub_axis[1] * s_th, ub_axis[2] * s_th - g_n)
     if obs == 1:

@@ -18,7 +18,7 @@ from ..layout import P
 _LAM = P["Lambda"]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def differentiator_acceleration(prm, X1, X2, eta_d):
     """Ẋ2 of (5.31), per axis with gains Λ_a."""
     out0 = -2.0 * prm[_LAM] * X2[0] - prm[_LAM] ** 2 * (X1[0] - eta_d[0])

@@ -10,6 +10,16 @@ so memory does not grow with B × steps when time series are not kept.
 Numba keys each cached function on its own source file only; the package
 therefore caches in one folder per fingerprint of all compiled sources
 (``iicontrol/__init__.py``), so an edited callee never reuses a stale kernel.
+
+Hot-path conventions (issue 8; measured in ``benchmarks/bench_engine.py``): everything the
+step loop calls is compiled with ``error_model="numpy"`` (a division by zero gives inf/NaN,
+which the divergence check turns into status ``diverged``, instead of a Python exception
+path in every division) and, where it allocates nothing, ``_nrt=False``: without it numba
+wraps every array argument and view in atomic reference-count updates, which cost more
+than the arithmetic and, on views of the shared batch arrays, serialise the ``prange``
+threads on one cache line. :func:`run_element` allocates its work arrays once; the step
+loop :func:`_integrate` then runs without the runtime. A hot-path function that needs to
+allocate fails to compile ("NRT required but not enabled") rather than silently slowing down.
 """
 
 from __future__ import annotations
@@ -21,14 +31,14 @@ from numba import njit, prange
 
 from .. import layout as L
 from ..scenarios.signals import gauss_knots
-from .closed_loop import attitude_of, closed_loop_rhs
+from .closed_loop import CTRL_STATES, attitude_of, closed_loop_rhs
 
 _M = L.M
 _C = L.C
 NPL = L.N_PLANT
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def initialise(x, prm, opt, knots, table, half_dt, ptrue, scratch, log):
     """Set observer, differentiator and controller initial states (SPEC 6.11).
 
@@ -70,12 +80,12 @@ def initialise(x, prm, opt, knots, table, half_dt, ptrue, scratch, log):
             x[L.CTRL + a] = nu_a
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _norm3(a0, a1, a2):
     return math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def accumulate_metrics(n, t, dt, log, prev, met, duration, observer):
     """Update the in-loop metrics with the log row at step point ``n`` (time ``t``)."""
     e_pos = _norm3(log[L.C_x_ref] - log[L.C_x], log[L.C_y_ref] - log[L.C_y], log[L.C_z_ref] - log[L.C_z])
@@ -126,29 +136,35 @@ def accumulate_metrics(n, t, dt, log, prev, met, duration, observer):
     return e_pos
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def divergence_code(x, log, prm, e_pos):
-    """Exit status of SPEC 6.3 at a step point: 0 ok, else the reason code of ``layout.STATUS_REASONS``."""
+    """Exit status of SPEC 6.3 at a step point: 0 ok, else the reason code of ``layout.STATUS_REASONS``.
+
+    The finiteness scans have no early exit (so they vectorise); the checks keep their order.
+    """
+    bad = False
     for i in range(x.shape[0]):
-        if not math.isfinite(x[i]):
-            return 1
+        bad |= not math.isfinite(x[i])
     for i in range(log.shape[0]):
-        if not math.isfinite(log[i]):
-            return 1
+        bad |= not math.isfinite(log[i])
+    lim = prm[L.P_limit_rotor_force]
+    over = False
+    for i in range(4):
+        over |= log[L.C_f1 + i] > lim
+    if bad:
+        return 1
     if abs(log[L.C_theta]) >= prm[L.P_limit_theta]:
         return 2
     if e_pos > prm[L.P_limit_pos_err]:
         return 3
-    lim = prm[L.P_limit_rotor_force]
-    for i in range(4):
-        if log[L.C_f1 + i] > lim:
-            return 4
+    if over:
+        return 4
     if log[L.C_u3_prime] <= 0.0:
         return 5
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def run_element(x0, prm, opt, keys, table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every, ts, met):
     """Integrate one batch element for ``n_steps`` fixed steps; fill ``ts`` rows and ``met``.
 
@@ -200,10 +216,29 @@ def run_element(x0, prm, opt, keys, table, half_dt, dt, n_steps, A, bw, cc, samp
     met[L.M_pos_err_max_20_30] = -1.0
     met[L.M_diverged_at] = np.nan
     initialise(x, prm, opt, knots, table, half_dt, ptrue, xs, log)
+    _integrate(
+        x, xs, k, log, scratch_log, ptrue, hold, prev, knots, prm, opt, table, half_dt, dt, n_steps,
+        A, bw, cc, sampled, save_every, ts, met,
+    )  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _integrate(
+    x, xs, k, log, scratch_log, ptrue, hold, prev, knots, prm, opt, table, half_dt, dt, n_steps, A, bw, cc,
+    sampled, save_every, ts, met,
+):  # fmt: skip
+    ns = bw.shape[0]
+    duration = prm[L.P_duration]
     observer = opt[L.OPT_OBSERVER]
+    # The RK combinations run over the blocks in use only: plant, TD, this controller's states and,
+    # with an observer, the rest. Unused blocks have zero derivative, so they keep their values.
+    nx = x.shape[0] if observer != 0 else L.CTRL + CTRL_STATES[opt[L.OPT_CONTROLLER]]
+    for i in range(x.shape[0]):
+        xs[i] = x[i]
     quat = opt[L.OPT_ATT_MODEL] == 1
     rows = 0
     n_save = ts.shape[0]
+    next_save = 0  # next step point saved into ts (every save_every-th)
     t = 0.0
     for n in range(n_steps + 1):
         t = n * dt
@@ -211,11 +246,13 @@ def run_element(x0, prm, opt, keys, table, half_dt, dt, n_steps, A, bw, cc, samp
         closed_loop_rhs(t, t, x, prm, opt, knots, table, half_dt, hold, ptrue, k[0], log, True)
         e_pos = accumulate_metrics(n, t, dt, log, prev, met, duration, observer)
         code = divergence_code(x, log, prm, e_pos)
-        if n % save_every == 0 or code != 0:
+        if n == next_save or code != 0:
             if rows < n_save and (code != 1):
                 for i in range(L.LOG_SIZE):
                     ts[rows, i] = log[i]
                 rows += 1
+            if n == next_save:
+                next_save += save_every
         met[L.M_steps] = n
         if code != 0:
             met[L.M_status] = code
@@ -225,22 +262,32 @@ def run_element(x0, prm, opt, keys, table, half_dt, dt, n_steps, A, bw, cc, samp
             break
         if sampled:
             hold[4] = 1.0
+        # stage states x + dt Σ_j a_sj k_j, summed in the same order as a scalar loop (j inner),
+        # but as contiguous loops over the state (vectorised); xs holds the running sum
         for s in range(1, ns):
             ts_stage = t + cc[s] * dt
             for i in range(nx):
-                acc = 0.0
-                for j in range(s):
-                    acc += A[s, j] * k[j, i]
-                xs[i] = x[i] + dt * acc
+                xs[i] = 0.0
+            for j in range(s):
+                a_sj = A[s, j]
+                kj = k[j]
+                for i in range(nx):
+                    xs[i] += a_sj * kj[i]
+            for i in range(nx):
+                xs[i] = x[i] + dt * xs[i]
             closed_loop_rhs(
                 ts_stage, t + cc[s] * dt * (1.0 - 1e-6), xs, prm, opt, knots, table, half_dt, hold, ptrue, k[s],
                 scratch_log, False,
             )  # fmt: skip
         for i in range(nx):
-            acc = 0.0
-            for j in range(ns):
-                acc += bw[j] * k[j, i]
-            x[i] += dt * acc
+            xs[i] = 0.0
+        for j in range(ns):
+            b_j = bw[j]
+            kj = k[j]
+            for i in range(nx):
+                xs[i] += b_j * kj[i]
+        for i in range(nx):
+            x[i] += dt * xs[i]
         if quat:
             qn = math.sqrt(x[L.ATT] ** 2 + x[L.ATT + 1] ** 2 + x[L.ATT + 2] ** 2 + x[L.ATT + 3] ** 2)
             if qn > 0.0:
@@ -250,7 +297,24 @@ def run_element(x0, prm, opt, keys, table, half_dt, dt, n_steps, A, bw, cc, samp
     met[L.M_rows] = rows
 
 
-@njit(parallel=True, cache=True)
+@njit(cache=True, error_model="numpy")
+def run_batch_serial(
+    X0, PRM, OPT, keys, table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every, TS, MET
+):  # fmt: skip
+    """:func:`run_batch` on the calling thread: for B = 1 or one thread.
+
+    A ``prange`` region ends in a barrier that waits for every worker thread; on a loaded
+    machine a descheduled worker holds a one-element batch for a scheduler time slice
+    (milliseconds), so batches that cannot use a second thread skip the region.
+    """
+    for b in range(X0.shape[0]):
+        run_element(
+            X0[b], PRM[b], OPT[b], keys, table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every,
+            TS[b], MET[b],
+        )  # fmt: skip
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
 def run_batch(X0, PRM, OPT, keys, table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every, TS, MET):
     """Run every batch element in parallel (``prange``); see :func:`run_element`.
 

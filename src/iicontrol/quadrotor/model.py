@@ -26,7 +26,7 @@ from numba import njit
 I_M, I_G, I_KT, I_KR, I_IX, I_IY, I_IZ, I_L, I_IR, I_K, I_CD = range(11)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def rotation_matrix(phi, theta, psi):
     """J1(η2) = Rz(ψ)Ry(θ)Rx(φ) of (4.3) as a (3, 3) array (body to world)."""
     cf, sf = math.cos(phi), math.sin(phi)
@@ -45,16 +45,33 @@ def rotation_matrix(phi, theta, psi):
     return out
 
 
-@njit(cache=True)
-def thrust_axis(phi, theta, psi):
-    """J1(η2) e3, the body z-axis in world coordinates (third column of (4.3))."""
-    cf, sf = math.cos(phi), math.sin(phi)
+@njit(cache=True, error_model="numpy", _nrt=False)
+def euler_trig(phi, theta, psi):
+    """Trigonometric values of η2 shared by every function of it: ``(cφ, sφ, cθ, sθ, cψ, sψ, tθ, 1/cθ)``.
+
+    The closed loop evaluates them once per right-hand side and passes the tuple to the
+    ``*_trig`` forms below (one source of truth per equation; the angle forms wrap them).
+    ``tθ = sθ/cθ`` and the secant replace a ``tan`` call and the divisions by ``cθ``.
+    """
     ct, st = math.cos(theta), math.sin(theta)
-    cp, sp = math.cos(psi), math.sin(psi)
+    sec = 1.0 / ct
+    return (math.cos(phi), math.sin(phi), ct, st, math.cos(psi), math.sin(psi), st * sec, sec)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def thrust_axis_trig(tr):
+    """J1(η2) e3 of (4.3) from :func:`euler_trig` values."""
+    cf, sf, ct, st, cp, sp = tr[0], tr[1], tr[2], tr[3], tr[4], tr[5]
     return (cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
+def thrust_axis(phi, theta, psi):
+    """J1(η2) e3, the body z-axis in world coordinates (third column of (4.3))."""
+    return thrust_axis_trig(euler_trig(phi, theta, psi))
+
+
+@njit(cache=True, error_model="numpy")
 def euler_rate_matrix(phi, theta):
     """Corrected J2(η2) of (4.5) as a (3, 3) array; η̇2 = J2 ν2."""
     cf, sf = math.cos(phi), math.sin(phi)
@@ -72,50 +89,70 @@ def euler_rate_matrix(phi, theta):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
+def euler_rates_trig(tr, p, q, r):
+    """η̇2 = J2(η2) ν2 with the corrected J2 of (4.5), from :func:`euler_trig` values."""
+    cf, sf, tt, sec = tr[0], tr[1], tr[6], tr[7]
+    return (p + sf * tt * q + cf * tt * r, cf * q - sf * r, (sf * q + cf * r) * sec)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def euler_rates(phi, theta, p, q, r):
     """η̇2 = J2(η2) ν2 with the corrected J2 of (4.5)."""
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, tt = math.cos(theta), math.tan(theta)
-    return (p + sf * tt * q + cf * tt * r, cf * q - sf * r, (sf * q + cf * r) / ct)
+    return euler_rates_trig(euler_trig(phi, theta, 0.0), p, q, r)
 
 
-@njit(cache=True)
-def body_rates_from_euler_rates(phi, theta, a0, a1, a2):
-    """ν2 = J2⁻¹(η2) a, with J2⁻¹ = [[1, 0, −sθ], [0, cφ, sφcθ], [0, −sφ, cφcθ]]."""
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(theta), math.sin(theta)
+@njit(cache=True, error_model="numpy", _nrt=False)
+def body_rates_from_euler_rates_trig(tr, a0, a1, a2):
+    """ν2 = J2⁻¹(η2) a from :func:`euler_trig` values (see :func:`body_rates_from_euler_rates`)."""
+    cf, sf, ct, st = tr[0], tr[1], tr[2], tr[3]
     return (a0 - st * a2, cf * a1 + sf * ct * a2, -sf * a1 + cf * ct * a2)
 
 
-@njit(cache=True)
-def euler_rate_matrix_dot_times(phi, theta, phid, thetad, p, q, r):
-    """J̇2(η2, η̇2) ν2, with J̇2 = (∂J2/∂φ) φ̇ + (∂J2/∂θ) θ̇ (SPEC 3.1)."""
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, tt = math.cos(theta), math.tan(theta)
-    sec2 = 1.0 / (ct * ct)
+@njit(cache=True, error_model="numpy", _nrt=False)
+def body_rates_from_euler_rates(phi, theta, a0, a1, a2):
+    """ν2 = J2⁻¹(η2) a, with J2⁻¹ = [[1, 0, −sθ], [0, cφ, sφcθ], [0, −sφ, cφcθ]]."""
+    return body_rates_from_euler_rates_trig(euler_trig(phi, theta, 0.0), a0, a1, a2)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def euler_rate_matrix_dot_times_trig(tr, phid, thetad, p, q, r):
+    """J̇2(η2, η̇2) ν2 from :func:`euler_trig` values (see :func:`euler_rate_matrix_dot_times`)."""
+    cf, sf, tt, sec = tr[0], tr[1], tr[6], tr[7]
+    sec2 = sec * sec
     # d/dphi rows
     r0 = (cf * tt * q - sf * tt * r) * phid + (sf * sec2 * q + cf * sec2 * r) * thetad
     r1 = (-sf * q - cf * r) * phid
-    r2 = (cf / ct * q - sf / ct * r) * phid + (sf * tt / ct * q + cf * tt / ct * r) * thetad
+    r2 = (cf * sec * q - sf * sec * r) * phid + (sf * tt * sec * q + cf * tt * sec * r) * thetad
     return (r0, r1, r2)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
+def euler_rate_matrix_dot_times(phi, theta, phid, thetad, p, q, r):
+    """J̇2(η2, η̇2) ν2, with J̇2 = (∂J2/∂φ) φ̇ + (∂J2/∂θ) θ̇ (SPEC 3.1)."""
+    return euler_rate_matrix_dot_times_trig(euler_trig(phi, theta, 0.0), phid, thetad, p, q, r)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def euler_rate_matrix_transpose_times_trig(tr, a0, a1, a2):
+    """J2(η2)ᵀ a from :func:`euler_trig` values (see :func:`euler_rate_matrix_transpose_times`)."""
+    cf, sf, tt, sec = tr[0], tr[1], tr[6], tr[7]
+    return (a0, sf * tt * a0 + cf * a1 + sf * sec * a2, cf * tt * a0 - sf * a1 + cf * sec * a2)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def euler_rate_matrix_transpose_times(phi, theta, a0, a1, a2):
     """J2(η2)ᵀ a (used by backstepping (5.32))."""
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, tt = math.cos(theta), math.tan(theta)
-    return (a0, sf * tt * a0 + cf * a1 + sf / ct * a2, cf * tt * a0 - sf * a1 + cf / ct * a2)
+    return euler_rate_matrix_transpose_times_trig(euler_trig(phi, theta, 0.0), a0, a1, a2)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def mixer(f1, f2, f3, f4, arm, d_y):
     """(4.15): rotor forces -> (τ_p, τ_q, τ_r, u_T)."""
     return (arm * (f2 - f4), arm * (f1 - f3), d_y * (f1 - f2 + f3 - f4), f1 + f2 + f3 + f4)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def mixer_inverse(tau_p, tau_q, tau_r, thrust, arm, d_y):
     """Inverse of (4.15) (SPEC 3.1): (τ, u_T) -> rotor forces (f1, f2, f3, f4), N."""
     a = 0.25 * thrust
@@ -128,19 +165,39 @@ def mixer_inverse(tau_p, tau_q, tau_r, thrust, arm, d_y):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def rotor_speed(force, k):
     """Ω_i = sqrt(max(f_i, 0)/k), rad/s (SPEC 6.1)."""
     return math.sqrt(force / k) if force > 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def net_rotor_speed(f1, f2, f3, f4, k, sign):
     """Ω = sign·(Ω1 − Ω2 + Ω3 − Ω4) of (4.14); sign +1 thesis, −1 physical (SPEC section 1)."""
-    return sign * (rotor_speed(f1, k) - rotor_speed(f2, k) + rotor_speed(f3, k) - rotor_speed(f4, k))
+    return net_rotor_speed_inv(f1, f2, f3, f4, 1.0 / k, sign)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
+def net_rotor_speed_inv(f1, f2, f3, f4, inv_k, sign):
+    """:func:`net_rotor_speed` with ``1/k`` given: ``Ω_i = sqrt(max(f_i, 0)·(1/k))``, summed pairwise.
+
+    The closed loop evaluates Ω several times per call (SPEC 6.2); a product and a
+    balanced sum shorten that dependency chain (same value to rounding).
+    """
+    return sign * rotor_speed_sum(f1 * inv_k, f2 * inv_k, f3 * inv_k, f4 * inv_k)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def rotor_speed_sum(g1, g2, g3, g4):
+    """``(Ω1 − Ω2) + (Ω3 − Ω4)`` from ``g_i = f_i/k``, ``Ω_i = sqrt(max(g_i, 0))``: (4.14) before the sign."""
+    w1 = math.sqrt(g1) if g1 > 0.0 else 0.0
+    w2 = math.sqrt(g2) if g2 > 0.0 else 0.0
+    w3 = math.sqrt(g3) if g3 > 0.0 else 0.0
+    w4 = math.sqrt(g4) if g4 > 0.0 else 0.0
+    return (w1 - w2) + (w3 - w4)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def rotational_drift(p, q, r, Omega, I_x, I_y, I_z, I_R, k_r):
     """F(ν2, Ω) = I_M⁻¹(−ν2 × I_M ν2 − I_R (ν2 × e3) Ω − k_r ν2) of (4.14), rad/s²."""
     return (
@@ -150,7 +207,7 @@ def rotational_drift(p, q, r, Omega, I_x, I_y, I_z, I_R, k_r):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def torque_compensation(p, q, r, Omega, I_x, I_y, I_z, I_R, k_r):
     """ν2 × I_M ν2 + I_R (ν2 × e3) Ω + k_r ν2 = −I_M F(ν2, Ω), N·m (the cancelling term of (5.18))."""
     return (
@@ -160,7 +217,7 @@ def torque_compensation(p, q, r, Omega, I_x, I_y, I_z, I_R, k_r):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def translational_acceleration(vx, vy, vz, ax_b, ay_b, az_b, thrust, m, g, k_t):
     """η̈1 = −g e3 + (J1 e3) u_T/m − (k_t/m) η̇1 of (4.10); (ax_b, ay_b, az_b) = J1 e3."""
     s = thrust / m
@@ -169,7 +226,7 @@ def translational_acceleration(vx, vy, vz, ax_b, ay_b, az_b, thrust, m, g, k_t):
 
 
 # --------------------------------------------------------------------------- quaternions
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def quaternion_from_euler(phi, theta, psi):
     """Unit quaternion (w, x, y, z) of the ZYX rotation Rz(ψ)Ry(θ)Rx(φ)."""
     cf, sf = math.cos(0.5 * phi), math.sin(0.5 * phi)
@@ -183,7 +240,7 @@ def quaternion_from_euler(phi, theta, psi):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def euler_from_quaternion(w, x, y, z):
     """ZYX Euler angles (φ, θ, ψ) of a unit quaternion."""
     phi = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
@@ -194,7 +251,7 @@ def euler_from_quaternion(w, x, y, z):
     return (phi, theta, psi)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def quaternion_derivative(w, x, y, z, p, q, r):
     """q̇ = ½ q ⊗ (0, ν2) for body rates ν2 = (p, q, r)."""
     return (

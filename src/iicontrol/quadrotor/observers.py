@@ -27,13 +27,13 @@ _L1 = P["obs_l1"]
 _L2 = P["obs_l2"]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def ii_observer_velocity(prm, xi, y):
     """ζ̂ = ξ + λ y (6.17)."""
     return (xi[0] + prm[_LAM] * y[0], xi[1] + prm[_LAM + 1] * y[1], xi[2] + prm[_LAM + 2] * y[2])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def ii_observer_derivative(prm, kappa_hat, zeta_hat, u_bar):
     """ξ̇ = −(λ + κ̂)ζ̂ + ū, corrected (6.16)."""
     return (
@@ -43,7 +43,7 @@ def ii_observer_derivative(prm, kappa_hat, zeta_hat, u_bar):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def luenberger_derivative(prm, kappa_hat, xh, y, u_bar):
     """(x̂̇1, x̂̇2) of the Luenberger observer; ``xh`` has length 6."""
     d1 = (

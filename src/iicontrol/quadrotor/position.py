@@ -26,7 +26,7 @@ _KD = P["kd"]
 _NOM = P["plant_nom"]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def desired_force_direction(prm, pos_d, vel_d, acc_d, pos_hat, vel_hat):
     """U' of (5.38) with the controller's nominal m, g, k_t."""
     m = prm[_NOM + I_M]
@@ -49,7 +49,7 @@ def desired_force_direction(prm, pos_d, vel_d, acc_d, pos_hat, vel_hat):
     return u0, u1, u2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def extract_attitude(u0, u1, u2, psi_d):
     """(5.41)-(5.42): desired roll and pitch from U' and the desired yaw."""
     cp, sp = math.cos(psi_d), math.sin(psi_d)
@@ -64,8 +64,13 @@ def extract_attitude(u0, u1, u2, psi_d):
     return phi_d, theta_d
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def thrust_command(prm, phi, theta, psi, u0, u1, u2):
     """(5.43): u_T = m (J1(η2) e3)·U' with the measured attitude."""
-    a0, a1, a2 = thrust_axis(phi, theta, psi)
-    return prm[_NOM + I_M] * (a0 * u0 + a1 * u1 + a2 * u2)
+    return thrust_command_axis(prm, thrust_axis(phi, theta, psi), u0, u1, u2)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def thrust_command_axis(prm, axis, u0, u1, u2):
+    """(5.43) from the thrust axis ``J1(η2) e3`` (3-tuple) already computed."""
+    return prm[_NOM + I_M] * (axis[0] * u0 + axis[1] * u1 + axis[2] * u2)

@@ -30,7 +30,7 @@ _C = P["ref_center"]
 _SP = P["ref_setpoint"]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def helix(t, prm):
     """Helix reference and its analytic derivatives at time ``t`` (parameters from ``prm``)."""
     R = prm[_R]
@@ -42,7 +42,7 @@ def helix(t, prm):
     return pos, vel, acc, prm[_YAW]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def setpoint(t, prm):
     """Constant set-point (hover) reference."""
     pos = (prm[_SP], prm[_SP + 1], prm[_SP + 2])
@@ -50,7 +50,7 @@ def setpoint(t, prm):
     return pos, zero, zero, prm[_YAW]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def tabulated(t, table, half_dt):
     """Reference sampled on the half-step grid: row ``j`` holds t = j·half_dt.
 

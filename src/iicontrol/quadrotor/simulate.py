@@ -142,7 +142,9 @@ def run_kernel(
     """
     import time
 
-    from .kernel import run_batch
+    import numba
+
+    from .kernel import run_batch, run_batch_serial
 
     if not configs:
         raise ConfigError("simulate: no configurations given")
@@ -176,11 +178,19 @@ def run_kernel(
         ref_table = np.ascontiguousarray(table, dtype=np.float64)
     else:
         ref_table = _EMPTY_TABLE
+    # same elements either way; threads only where there are two elements and two threads (kernel.py).
+    # Small dynamic chunks keep both threads busy when elements diverge early or a core is shared.
+    threads = numba.get_num_threads()
+    runner = run_batch if len(configs) > 1 and threads > 1 else run_batch_serial
+    old_chunk = numba.set_parallel_chunksize(max(1, min(16, len(configs) // (8 * threads))))
     start = time.perf_counter()
-    run_batch(
-        X0, PRM, OPT, UNCERTAINTY_KEYS, ref_table, 0.5 * first.dt, first.dt, n_steps, tab.a, tab.b, tab.c,
-        first.control == "sampled", first.save_every, TS, MET,
-    )  # fmt: skip
+    try:
+        runner(
+            X0, PRM, OPT, UNCERTAINTY_KEYS, ref_table, 0.5 * first.dt, first.dt, n_steps, tab.a, tab.b, tab.c,
+            first.control == "sampled", first.save_every, TS, MET,
+        )  # fmt: skip
+    finally:
+        numba.set_parallel_chunksize(old_chunk)
     return BatchOutput(TS, MET, time.perf_counter() - start)
 
 

@@ -88,7 +88,7 @@ def gauss_knots(seed, key, amplitude, interval, tau, out):
         y = w + (y - w) * decay
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)  # called per stage: no refcounting (kernel.py)
 def gauss_value(t, knots, interval, tau):
     """Bounded low-pass-filtered Gaussian process at ``t`` from its knots (exact between samples)."""
     if t <= 0.0:
