@@ -313,9 +313,9 @@ def run_robustness_bound(request: RunRequest) -> ScenarioOutcome:
         "tolerated_amplitude": tolerated.a_star,
         "tolerated_search": tolerated.to_dict(),
         "rows": rows,
-        "variants": {
-            q: {f"A={r['amplitude']:g}": r[q] for r in rows}
-            for q in ("certified", "alpha_norm", "b", "limsup_e", "status")
+        "variants": {  # SPEC 6.14: run name -> its key numbers
+            f"A={r['amplitude']:g}": {q: r[q] for q in ("status", "certified", "alpha_norm", "b", "limsup_e")}
+            for r in rows
         },
         "note": (
             f"Theorem 5.2 (corrected) certifies relative amplitudes A < {cert:.4g} "
@@ -456,7 +456,7 @@ def run_k_sensitivity(request: RunRequest) -> ScenarioOutcome:
         "rotor_force_max",
         "hover_rotor_speed",
     )
-    variants = {q: {lab: r[q] for lab, r in zip(labels, records, strict=True)} for q in quantities}
+    variants = {lab: {q: r[q] for q in quantities} for lab, r in zip(labels, records, strict=True)}
     summary = {
         "scenario": scn.name,
         "variants": variants,

@@ -93,7 +93,7 @@ def gauss_value(t, knots, interval, tau):
     """Bounded low-pass-filtered Gaussian process at ``t`` from its knots (exact between samples)."""
     if t <= 0.0:
         return 0.0
-    k = int(math.floor(t / interval))
+    k = int(math.floor(t / interval + 1e-9))  # same boundary tolerance as held_index
     if k >= knots.shape[0]:
         k = knots.shape[0] - 1
     w = knots[k, 0]
