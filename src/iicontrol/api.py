@@ -6,6 +6,7 @@ Examples:
     >>> res.status, res.metrics["pos_err_rms"]            # doctest: +SKIP
     >>> both = iicontrol.run("ch5-nominal")                # {"ii": Result, "backstepping": Result}
     >>> res.to_dataframe().plot(x="t", y=["x", "x_ref"])   # doctest: +SKIP
+
 """
 
 from __future__ import annotations
@@ -16,7 +17,14 @@ from typing import Any
 
 from .errors import ConfigError
 from .scenarios.config import QuadrotorConfig, validate_quadrotor
-from .scenarios.registry import RunRequest, Scenario, get_runner, list_scenarios, load_scenario, scenario_names
+from .scenarios.registry import (
+    RunRequest,
+    Scenario,
+    get_runner,
+    list_scenarios,
+    load_scenario,
+    scenario_names,
+)
 from .sim.result import Result
 
 __all__ = [
@@ -70,6 +78,7 @@ def run_scenario(
         fmt: Time-series format: ``parquet``, ``csv`` or ``mat``.
         progress: Show a progress bar.
         options: Runner-specific options.
+
     """
     from .sim.result import TIMESERIES_FORMATS
 
@@ -107,7 +116,7 @@ def run(
 
 
 def make_config(scenario: str | None = None, variant: str | None = None, **overrides: Any) -> QuadrotorConfig:
-    """A validated quadrotor configuration: SPEC defaults, or a scenario's variant, with overrides.
+    """Return a validated quadrotor configuration: SPEC defaults, or a scenario's variant, with overrides.
 
     Overrides use dotted keys with ``__`` for dots: ``make_config(inner__mu=10)``.
     """
@@ -135,6 +144,7 @@ def simulate(
         keep_timeseries: Keep time series (default: ``sim.keep_timeseries``).
         trajectory: Optional user :class:`~iicontrol.quadrotor.references.Trajectory` followed by
             every element instead of its ``[reference]``.
+
     """
     from .quadrotor.references import tabulate_trajectory
     from .quadrotor.simulate import simulate as _simulate

@@ -61,10 +61,16 @@ def list_command() -> None:
 
 @app.command("run")
 def run_command(
-    scenario: Annotated[str, typer.Argument(help="scenario name (see `iicontrol list`) or path to a .toml file")],
+    scenario: Annotated[
+        str, typer.Argument(help="scenario name (see `iicontrol list`) or path to a .toml file")
+    ],
     variant: Annotated[str | None, typer.Option("--variant", help="run one variant only")] = None,
-    controller: Annotated[str | None, typer.Option("--controller", help="alias of --variant for controllers")] = None,
-    set_: Annotated[list[str] | None, typer.Option("--set", help="dotted.key=value override (TOML literal)")] = None,
+    controller: Annotated[
+        str | None, typer.Option("--controller", help="alias of --variant for controllers")
+    ] = None,
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", help="dotted.key=value override (TOML literal)")
+    ] = None,
     out: Annotated[Path | None, typer.Option("--out", help="output directory (default out/SCENARIO)")] = None,
     fmt: Annotated[str, typer.Option("--format", help="time-series format: parquet, csv or mat")] = "parquet",
 ) -> None:
@@ -112,7 +118,9 @@ def _print_summary(summary: dict, title: str) -> None:
 
 
 @app.command("show")
-def show_command(directory: Annotated[Path, typer.Argument(help="a scenario or variant run directory")]) -> None:
+def show_command(
+    directory: Annotated[Path, typer.Argument(help="a scenario or variant run directory")],
+) -> None:
     """Print the metrics table of a scenario directory (summary.json) or variant directory (metrics.json)."""
     summary_path = directory / "summary.json"
     metrics_path = directory / "metrics.json"

@@ -16,6 +16,7 @@ class ConfigError(IIControlError, ValueError):
 
     Args:
         message: One line that names the field and the allowed range.
+
     """
 
 

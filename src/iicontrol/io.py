@@ -32,6 +32,7 @@ def ensure_writable_parent(path: Path) -> None:
 
     Raises:
         ConfigError: If the parent cannot be created or written to.
+
     """
     parent = Path(path).absolute().parent
     try:

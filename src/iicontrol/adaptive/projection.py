@@ -29,6 +29,7 @@ def projection_convex_function(theta, theta_max, eps):
         theta: Estimate, shape (n,).
         theta_max: Radius of the admissible ball, > 0.
         eps: Tolerance ε of the boundary layer, > 0.
+
     """
     sq = 0.0
     for i in range(theta.shape[0]):
@@ -46,6 +47,7 @@ def project_into(theta, y, theta_max, eps, out):
         theta_max: Radius θmax of the admissible ball, > 0.
         eps: Boundary-layer tolerance ε, > 0.
         out: Output array, shape (n,); may not alias ``y``.
+
     """
     n = theta.shape[0]
     f = projection_convex_function(theta, theta_max, eps)
@@ -101,6 +103,7 @@ def projection(theta, y, theta_max: float, eps: float) -> np.ndarray:
 
     Raises:
         ValueError: If ``theta_max`` or ``eps`` is not positive, or shapes differ.
+
     """
     theta = np.atleast_1d(np.asarray(theta, dtype=np.float64))
     y = np.atleast_1d(np.asarray(y, dtype=np.float64))

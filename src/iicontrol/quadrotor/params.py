@@ -37,6 +37,7 @@ class QuadrotorParams(NamedTuple):
         I_R: Propeller (rotor) inertia, kg·m² (3.36e-5).
         k: Rotor thrust coefficient in ``f_i = k Ω_i²``, N·s²/rad² (assumed 3.13e-5, SPEC 6.1).
         c_d: Rotor drag-torque coefficient, N·m·s²/rad² (Table 4.1's ``d`` = 7.5e-7).
+
     """
 
     m: float = 0.52

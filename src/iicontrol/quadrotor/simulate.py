@@ -119,6 +119,7 @@ class BatchOutput:
         timeseries: Log rows, shape (B, n_save, LOG_SIZE) (n_save may be 0).
         metrics: In-loop metrics, shape (B, METRIC_SIZE).
         wall_seconds: Wall time of the compiled run.
+
     """
 
     timeseries: np.ndarray
@@ -130,7 +131,10 @@ _SHARED = ("duration", "dt", "integrator", "control", "save_every", "keep_timese
 
 
 def run_kernel(
-    configs: Sequence[QuadrotorConfig], *, keep_timeseries: bool | None = None, table: np.ndarray | None = None
+    configs: Sequence[QuadrotorConfig],
+    *,
+    keep_timeseries: bool | None = None,
+    table: np.ndarray | None = None,
 ) -> BatchOutput:
     """Run a batch of configurations through the compiled kernel.
 
@@ -139,6 +143,7 @@ def run_kernel(
         keep_timeseries: Override ``sim.keep_timeseries`` (metrics are always computed).
         table: Optional tabulated reference (see :func:`~iicontrol.quadrotor.references.tabulate_trajectory`);
             when given, every element follows it instead of its ``[reference]``.
+
     """
     import time
 

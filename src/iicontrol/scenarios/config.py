@@ -73,7 +73,9 @@ class SimSection(Section):
     control: Literal["continuous", "sampled"] = "continuous"
     seed: int = Field(0, ge=0, lt=2**63)
     save_every: int = Field(1, ge=1)
-    keep_timeseries: bool | None = Field(None, description="keep time series (default: only for batches of at most 100)")
+    keep_timeseries: bool | None = Field(
+        None, description="keep time series (default: only for batches of at most 100)"
+    )
 
     @model_validator(mode="after")
     def _steps(self):
@@ -104,7 +106,7 @@ class PlantSection(Section):
     attitude: Literal["euler", "quaternion"] = "euler"
 
     def params(self) -> QuadrotorParams:
-        """The plant parameters as :class:`QuadrotorParams`."""
+        """Return the plant parameters as :class:`QuadrotorParams`."""
         return QuadrotorParams(**{n: getattr(self, n) for n in PLANT_PARAM_NAMES})
 
 
@@ -185,11 +187,15 @@ class InnerSection(Section):
     att_amplitude: Vec3 = [0.0] * 3
     att_frequency: Vec3 = [0.0] * 3
     att_phase: Vec3 = [0.0] * 3
-    att_thrust: float = Field(0.0, ge=0, description="thrust held with the analytic reference, N (0: outer loop)")
+    att_thrust: float = Field(
+        0.0, ge=0, description="thrust held with the analytic reference, N (0: outer loop)"
+    )
     # parameters the controllers assume, where they differ from the plant's
     nominal: dict[str, float] = {}
 
-    @field_validator("mu", "gamma", "Lambda", "Gamma1", "Gamma2", "T", "a", "K_eta", "K_B", "K_F", "Gamma_eta")
+    @field_validator(
+        "mu", "gamma", "Lambda", "Gamma1", "Gamma2", "T", "a", "K_eta", "K_B", "K_F", "Gamma_eta"
+    )
     @classmethod
     def _pos(cls, v, info):
         return _positive3(v, info.field_name)
@@ -319,7 +325,11 @@ def format_validation_error(exc: ValidationError, prefix: str = "") -> str:
         if err["type"] == "extra_forbidden":
             msg = "unknown key"
         got = err.get("input")
-        shown = "" if err["type"] in ("extra_forbidden", "missing") or isinstance(got, dict) else f" (got {got!r})"
+        shown = (
+            ""
+            if err["type"] in ("extra_forbidden", "missing") or isinstance(got, dict)
+            else f" (got {got!r})"
+        )
         lines.append(f"{where}: {msg}{shown}")
     return "; ".join(lines)
 

@@ -40,6 +40,7 @@ class Scenario:
         base: Configuration without the variants table.
         variants: Variant name -> dotted overrides.
         path: Where it was loaded from (for messages).
+
     """
 
     name: str
@@ -80,7 +81,7 @@ class Scenario:
         return data
 
     def validate(self, variant: str, overrides: dict[str, Any] | None = None):
-        """Resolved and validated configuration of one variant (quadrotor or drilling model)."""
+        """Resolve and validate the configuration of one variant (quadrotor or drilling model)."""
         data = self.resolve(variant, overrides)
         try:
             if self.plant == "drilling":
@@ -96,7 +97,9 @@ class Scenario:
         if controller in self.variants:
             return Scenario(self.name, self.base, {controller: self.variants[controller]}, self.path)
         if self.plant == "quadrotor" and controller not in CONTROLLER_NAMES:
-            raise UnknownNameError(f"--controller: unknown controller {controller!r}; allowed: {', '.join(CONTROLLER_NAMES)}")
+            raise UnknownNameError(
+                f"--controller: unknown controller {controller!r}; allowed: {', '.join(CONTROLLER_NAMES)}"
+            )
         return Scenario(self.name, self.base, {controller: {"inner.controller": controller}}, self.path)
 
 
@@ -123,7 +126,9 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if not isinstance(variants, dict) or any(not isinstance(v, dict) for v in variants.values()):
         raise ConfigError(f"{text_path}: [variants.<name>] must be tables of dotted-key overrides")
     name = raw.get("scenario", {}).get("name", name)
-    return Scenario(name=name, base=raw, variants={k: _flatten(v) for k, v in variants.items()}, path=text_path)
+    return Scenario(
+        name=name, base=raw, variants={k: _flatten(v) for k, v in variants.items()}, path=text_path
+    )
 
 
 def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -167,6 +172,7 @@ class RunRequest:
         fmt: Time-series format.
         progress: Show progress bars.
         options: Runner-specific options.
+
     """
 
     scenario: Scenario
@@ -180,11 +186,17 @@ class RunRequest:
 
 RUNNERS: dict[str, Callable[[RunRequest], Any]] = {}
 #: Modules of this package that register runners when imported (each optional).
-RUNNER_MODULES = ("runners", "runners_robustness", "runners_observers", "runners_adaptive", "runners_drilling")
+RUNNER_MODULES = (
+    "runners",
+    "runners_robustness",
+    "runners_observers",
+    "runners_adaptive",
+    "runners_drilling",
+)
 
 
 def register_runner(name: str) -> Callable[[Callable[[RunRequest], Any]], Callable[[RunRequest], Any]]:
-    """Decorator registering a scenario runner under ``name``."""
+    """Register a scenario runner under ``name`` (decorator)."""
 
     def deco(fn: Callable[[RunRequest], Any]) -> Callable[[RunRequest], Any]:
         RUNNERS[name] = fn
@@ -205,4 +217,6 @@ def get_runner(name: str) -> Callable[[RunRequest], Any]:
     try:
         return RUNNERS[name]
     except KeyError:
-        raise ConfigError(f"scenario.runner: unknown runner {name!r}; allowed: {', '.join(sorted(RUNNERS))}") from None
+        raise ConfigError(
+            f"scenario.runner: unknown runner {name!r}; allowed: {', '.join(sorted(RUNNERS))}"
+        ) from None

@@ -39,6 +39,7 @@ class ScenarioOutcome:
         tables: Named pandas DataFrames (stability maps, bounds, sweeps).
         summary: The content of ``summary.json``.
         out: Directory written, if any.
+
     """
 
     name: str
@@ -73,7 +74,9 @@ def simulate_configs(request: RunRequest, configs: dict[str, Any]) -> dict[str, 
     groups: dict[tuple, list[str]] = {}
     for name, cfg in configs.items():
         s = cfg.sim
-        groups.setdefault((s.duration, s.dt, s.integrator, s.control, s.save_every, s.keep_timeseries), []).append(name)
+        groups.setdefault(
+            (s.duration, s.dt, s.integrator, s.control, s.save_every, s.keep_timeseries), []
+        ).append(name)
     for names in groups.values():
         for name, res in zip(names, simulate([configs[n] for n in names], names), strict=True):
             results[name] = res

@@ -36,4 +36,6 @@ def run_cf_table(request: RunRequest) -> ScenarioOutcome:
             write_timeseries(tmp / "table.parquet", cols, "parquet")
             table.to_csv(tmp / "table.csv", index=False)
             write_json(tmp / "summary.json", summary)
-    return ScenarioOutcome(request.scenario.name, tables={"cf_readings": table}, summary=summary, out=request.out)
+    return ScenarioOutcome(
+        request.scenario.name, tables={"cf_readings": table}, summary=summary, out=request.out
+    )

@@ -60,7 +60,7 @@ def uniform01(seed, key, channel, index):
 
 @njit(cache=True)
 def standard_normal(seed, key, channel, index):
-    """Standard normal sample (Box-Muller on two counter-based uniforms)."""
+    """Draw a standard normal sample (Box-Muller on two counter-based uniforms)."""
     u1 = uniform01(seed, key, 2 * channel, index)
     u2 = uniform01(seed, key, 2 * channel + 1, index)
     return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
@@ -112,7 +112,7 @@ def gauss_process(times: np.ndarray, seed: int, name: str, amplitude: float, int
 
 
 def uniform_disturbance(times: np.ndarray, seed: int, bound, hold: float) -> np.ndarray:
-    """The held uniform disturbance d(t), shape (len(times), 3) (numpy helper)."""
+    """Evaluate the held uniform disturbance d(t), shape (len(times), 3) (numpy helper)."""
     bound = np.broadcast_to(np.asarray(bound, dtype=np.float64), (3,))
     out = np.empty((len(times), 3))
     for i, t in enumerate(times):

@@ -35,6 +35,7 @@ class Result:
             ``diverged_reason``.
         extras: Additional named arrays or tables that a scenario saves beside
             the run (not part of the time series).
+
     """
 
     name: str
@@ -76,6 +77,7 @@ class Result:
 
         Returns:
             The directory written.
+
         """
         directory = Path(directory)
         with atomic_directory(directory) as tmp:

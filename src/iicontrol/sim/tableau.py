@@ -24,6 +24,7 @@ class Tableau:
         b: Weights, shape (s,).
         c: Nodes, shape (s,).
         order: Declared order of accuracy.
+
     """
 
     name: str
@@ -40,7 +41,10 @@ class Tableau:
     def order_residuals(self) -> dict[str, float]:
         """Residuals of the row-sum and order conditions up to the declared order."""
         a, b, c = self.a, self.b, self.c
-        res = {"row_sum": float(np.max(np.abs(a.sum(axis=1) - c))), "explicit": float(np.max(np.abs(np.triu(a))))}
+        res = {
+            "row_sum": float(np.max(np.abs(a.sum(axis=1) - c))),
+            "explicit": float(np.max(np.abs(np.triu(a)))),
+        }
         res["order1"] = abs(b.sum() - 1.0)
         if self.order >= 2:
             res["order2"] = abs(b @ c - 1 / 2)
@@ -64,7 +68,9 @@ class Tableau:
 
 TABLEAUS: dict[str, Tableau] = {
     "euler": Tableau("euler", np.zeros((1, 1)), np.array([1.0]), np.array([0.0]), 1),
-    "heun": Tableau("heun", np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([0.5, 0.5]), np.array([0.0, 1.0]), 2),
+    "heun": Tableau(
+        "heun", np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([0.5, 0.5]), np.array([0.0, 1.0]), 2
+    ),
     "rk4": Tableau(
         "rk4",
         np.array([[0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.5, 0, 0], [0, 0, 1.0, 0]], dtype=np.float64),
@@ -80,4 +86,6 @@ def get_tableau(name: str) -> Tableau:
     try:
         return TABLEAUS[name]
     except KeyError:
-        raise ConfigError(f"sim.integrator: unknown scheme {name!r}; allowed: {', '.join(TABLEAUS)}") from None
+        raise ConfigError(
+            f"sim.integrator: unknown scheme {name!r}; allowed: {', '.join(TABLEAUS)}"
+        ) from None
