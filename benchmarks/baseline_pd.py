@@ -39,18 +39,8 @@ def _rhs(t, s, out):
     phi, theta, psi, p, q, r = s[6], s[7], s[8], s[9], s[10], s[11]
     c, sn = math.cos(OMEGA * t), math.sin(OMEGA * t)
     kappa = KT / M
-    u0 = (
-        -RADIUS * OMEGA * OMEGA * c
-        + KD_POS * (-RADIUS * OMEGA * sn - vx)
-        + KP_POS * (RADIUS * c - x)
-        + kappa * vx
-    )
-    u1 = (
-        -RADIUS * OMEGA * OMEGA * sn
-        + KD_POS * (RADIUS * OMEGA * c - vy)
-        + KP_POS * (RADIUS * sn - y)
-        + kappa * vy
-    )
+    u0 = -RADIUS * OMEGA * OMEGA * c + KD_POS * (-RADIUS * OMEGA * sn - vx) + KP_POS * (RADIUS * c - x) + kappa * vx
+    u1 = -RADIUS * OMEGA * OMEGA * sn + KD_POS * (RADIUS * OMEGA * c - vy) + KP_POS * (RADIUS * sn - y) + kappa * vy
     u2 = KD_POS * (CLIMB - vz) + KP_POS * (CLIMB * t - z) + kappa * vz + G
     norm = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
     theta_d = math.atan2(u0, u2)
@@ -132,13 +122,15 @@ def measure(batch: int, duration: float, dt: float, repeats: int = 1) -> dict:
     t0 = time.perf_counter()
     runner(initial_states(2), dt, 1, np.zeros(2))
     compile_s = time.perf_counter() - t0
-    best = math.inf
+    best, cpu = math.inf, math.inf
     err = np.zeros(batch)
     for _ in range(repeats):
         S = initial_states(batch)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         runner(S, dt, n_steps, err)
-        best = min(best, time.perf_counter() - t0)
+        wall = time.perf_counter() - t0
+        if wall < best:
+            best, cpu = wall, time.process_time() - c0
     return {
         "B": batch,
         "dt": dt,
@@ -146,6 +138,8 @@ def measure(batch: int, duration: float, dt: float, repeats: int = 1) -> dict:
         "wall_seconds": best,
         "steps_per_s": n_steps / best,
         "vehicle_steps_per_s": batch * n_steps / best,
+        "cpu_seconds": cpu,
+        "vehicle_steps_per_cpu_s": batch * n_steps / cpu,
         "compile_s": compile_s,
         "pos_err_max": float(err.max()),
     }

@@ -81,14 +81,14 @@ def ours(
     t0 = time.perf_counter()
     run_kernel([api.make_config(scenario, variant, sim__duration=10 * dt, sim__dt=dt)], keep_timeseries=False)
     compile_s = time.perf_counter() - t0  # first call in this process: cache load (or compile)
-    best, setup = math.inf, math.inf
+    best, setup, cpu = math.inf, math.inf, math.inf
     out = None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = run_kernel([cfg] * batch, keep_timeseries=keep_timeseries)
-        total = time.perf_counter() - t0
+        total, cpu_run = time.perf_counter() - t0, time.process_time() - c0
         if res.wall_seconds < best:
-            best, setup, out = res.wall_seconds, total - res.wall_seconds, res
+            best, setup, out, cpu = res.wall_seconds, total - res.wall_seconds, res, cpu_run
     n_steps = int(round(duration / dt))
     m = metrics_from_row(out.metrics[0], cfg)
     return {
@@ -103,9 +103,9 @@ def ours(
         "setup_seconds": setup,
         "steps_per_s": n_steps / best,
         "vehicle_steps_per_s": batch * n_steps / best,
-        "ns_per_vehicle_step": best / (batch * n_steps) * 1e9 * threads
-        if batch > 1
-        else best / n_steps * 1e9,
+        "cpu_seconds": cpu,
+        "vehicle_steps_per_cpu_s": batch * n_steps / cpu,
+        "ns_per_vehicle_step": best / (batch * n_steps) * 1e9 * threads if batch > 1 else best / n_steps * 1e9,
         "real_time_factor": duration / best * batch,
         "compile_s": compile_s,
         "threads": threads,
@@ -115,9 +115,7 @@ def ours(
     }
 
 
-def yardstick(
-    batch: int, duration: float = DURATION, *, threads: int | None = None, repeats: int = 1
-) -> dict:
+def yardstick(batch: int, duration: float = DURATION, *, threads: int | None = None, repeats: int = 1) -> dict:
     """The bare-PD numba loop at the same ``dt`` and ``B``."""
     threads = _threads(threads)
     r = baseline_pd.measure(batch, duration, DT, repeats)
@@ -144,9 +142,7 @@ def start_times() -> dict:
         env = {**os.environ, "NUMBA_CACHE_DIR": cache}
         for label in ("cold", "warm", "warm_again"):
             t0 = time.perf_counter()
-            r = subprocess.run(
-                [sys.executable, "-c", _START], env=env, capture_output=True, text=True, check=True
-            )
+            r = subprocess.run([sys.executable, "-c", _START], env=env, capture_output=True, text=True, check=True)
             wall = time.perf_counter() - t0
             imp, first = (float(v) for v in r.stdout.split())
             out[label] = {"process_wall_s": wall, "import_s": imp, "first_run_s": first}
@@ -211,9 +207,7 @@ def memory(batches: list[int], duration: float) -> list[dict]:
     """Peak RSS of a process that runs B vehicles (SPEC 6.14 defaults: time series only for B <= 100)."""
     rows = []
     for b in batches:
-        r = subprocess.run(
-            [sys.executable, "-c", _RSS, str(b), str(duration)], capture_output=True, text=True
-        )
+        r = subprocess.run([sys.executable, "-c", _RSS, str(b), str(duration)], capture_output=True, text=True)
         if r.returncode != 0:
             rows.append({"B": b, "error": r.stderr.strip()[-500:]})
             continue
@@ -306,9 +300,7 @@ def main() -> None:
         for fn in (ours, yardstick):
             r = fn(b, d, repeats=a.repeats if b == 1 else 1)
             report["runs"].append(r)
-            print(
-                f"{r['engine']:12s} B={b:<6d} {r['vehicle_steps_per_s']:14,.0f} vehicle-steps/s", flush=True
-            )
+            print(f"{r['engine']:12s} B={b:<6d} {r['vehicle_steps_per_s']:14,.0f} vehicle-steps/s", flush=True)
     r = ours(1, dur, repeats=a.repeats, keep_timeseries=True)
     report["runs"].append(r)
     print(f"iicontrol    B=1 with time series {r['steps_per_s']:14,.0f} steps/s", flush=True)

@@ -44,9 +44,7 @@ def ensure_venv(path: Path, batched: bool) -> tuple[Path | None, str | None]:
         venv.EnvBuilder(with_pip=True, clear=True).create(path)
     have = subprocess.run([str(py), "-c", "import rotorpy"], capture_output=True)
     if have.returncode != 0:
-        r = subprocess.run(
-            [str(py), "-m", "pip", "install", "--quiet", "rotorpy"], capture_output=True, text=True
-        )
+        r = subprocess.run([str(py), "-m", "pip", "install", "--quiet", "rotorpy"], capture_output=True, text=True)
         if r.returncode != 0:
             return None, "pip install rotorpy failed: " + (r.stderr or r.stdout).strip()[-2000:]
     if batched:
@@ -183,9 +181,7 @@ def main() -> None:
                 "sim_seconds": a.t_final,
                 "ours_vehicle_steps_per_s": best_ours["vehicle_steps_per_s"],
                 "rotorpy_vehicle_steps_per_s": best_rp["vehicle_steps_per_s"] if best_rp else None,
-                "ratio": best_ours["vehicle_steps_per_s"] / best_rp["vehicle_steps_per_s"]
-                if best_rp
-                else None,
+                "ratio": best_ours["vehicle_steps_per_s"] / best_rp["vehicle_steps_per_s"] if best_rp else None,
                 "ours": our_runs,
                 "rotorpy_runs": rp_runs,
             }

@@ -101,9 +101,7 @@ def run_single(dt: float, t_final: float) -> dict:
         "wall_seconds": wall,
         "vehicle_steps_per_s": steps / wall,
         "exit_status": exit_status.name,
-        "pos_err_max_20_30": float(err[(t >= 20.0 - 1e-9) & (t <= 30.0 + 1e-9)].max())
-        if t[-1] >= 30 - 1e-9
-        else None,
+        "pos_err_max_20_30": float(err[(t >= 20.0 - 1e-9) & (t <= 30.0 + 1e-9)].max()) if t[-1] >= 30 - 1e-9 else None,
     }
 
 
@@ -122,9 +120,7 @@ def run_batched(batch: int, dt: float, t_final: float) -> dict:
     device = torch.device("cpu")
     params = BatchedMultirotorParams([quad_params] * batch, batch, device)
     x0 = _initial_state(quad_params)
-    init = {
-        k: torch.tensor(np.tile(v, (batch, 1)), device=device, dtype=torch.float64) for k, v in x0.items()
-    }
+    init = {k: torch.tensor(np.tile(v, (batch, 1)), device=device, dtype=torch.float64) for k, v in x0.items()}
     vehicles = BatchedMultirotor(params, batch, init, device=device, control_abstraction="cmd_motor_speeds")
     controller = BatchedSE3Control(params, batch, device)
     trajs = BatchedTrajectory([HelixTraj() for _ in range(batch)], device=device)

@@ -76,6 +76,7 @@ def adaptive_torque(prm, nu, v, cross, est_kr, est_d):
         cross: ν2 × I_M ν2 with nominal inertias (3-tuple), N·m.
         est_kr: θ̂ + β, drag components (3-tuple).
         est_d: θ̂ + β, bias components (3-tuple), rad/s².
+
     """
     inert = (prm[_NOM + I_IX], prm[_NOM + I_IY], prm[_NOM + I_IZ])
     return (

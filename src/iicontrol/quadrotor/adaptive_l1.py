@@ -49,7 +49,7 @@ def l1_rate_reference_trig(prm, tr, eta, eta_d, rate_d):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def l1_derivatives(prm, nu, xs, r):
-    """Derivatives of (x̂, θ̂, σ̂, u_ad) and the predictor error x̃.
+    """Return the derivatives of (x̂, θ̂, σ̂, u_ad) and the predictor error x̃.
 
     Args:
         prm: Parameter vector.
@@ -59,6 +59,7 @@ def l1_derivatives(prm, nu, xs, r):
 
     Returns:
         (x̂̇, θ̂̇, σ̂̇, u̇_ad, x̃), each a 3-tuple.
+
     """
     inert = (prm[_NOM + I_IX], prm[_NOM + I_IY], prm[_NOM + I_IZ])
     xn = max(abs(nu[0]), max(abs(nu[1]), abs(nu[2])))

@@ -41,7 +41,7 @@ def ii_desired_body_acceleration(prm, eta, nu, eta_d, rate_d, acc_d):
     return ii_desired_body_acceleration_trig(prm, trig, eta, nu, eta_d, rate_d, acc_d)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def ii_desired_body_acceleration_trig(prm, tr, eta, nu, eta_d, rate_d, acc_d):
     """:func:`ii_desired_body_acceleration` with ``tr = euler_trig(η2)`` precomputed."""
     ed = euler_rates_trig(tr, nu[0], nu[1], nu[2])
@@ -56,7 +56,7 @@ def ii_desired_body_acceleration_trig(prm, tr, eta, nu, eta_d, rate_d, acc_d):
     return nd, z
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def inertial_compensation(prm, nu):
     """ν2 × I_M ν2 + k_r ν2 with the nominal parameters (the Ω-free part of the cancelling term)."""
     ix, iy, iz, kr = prm[_NOM + I_IX], prm[_NOM + I_IY], prm[_NOM + I_IZ], prm[_NOM + I_KR]
@@ -70,7 +70,7 @@ def ii_torque(prm, eta, nu, eta_d, rate_d, acc_d):
     return ii_torque_trig(prm, euler_trig(eta[0], eta[1], 0.0), eta, nu, eta_d, rate_d, acc_d)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def ii_torque_trig(prm, tr, eta, nu, eta_d, rate_d, acc_d):
     """:func:`ii_torque` with ``tr = euler_trig(η2)`` precomputed."""
     nd, z = ii_desired_body_acceleration_trig(prm, tr, eta, nu, eta_d, rate_d, acc_d)

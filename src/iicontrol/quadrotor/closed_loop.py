@@ -83,7 +83,7 @@ GYRO_COMPENSATED = (False, True, True, True, True, False)
 CTRL_STATES = (0, 0, 6, 6, 6, 12)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def true_parameters(t, prm, opt, knots, out):
     """Write the plant's true parameters at time ``t`` into ``out`` (length N_PLANT).
 
@@ -105,7 +105,7 @@ def true_parameters(t, prm, opt, knots, out):
         out[j] = base * (1.0 + v) if prm[_UR + j] != 0.0 else base + v
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def disturbance(t_held, prm, opt):
     """Angular-acceleration disturbance d(t) of (5.45), rad/s² (uniform held, or constant)."""
     kind = opt[L.OPT_DISTURBANCE]
@@ -121,7 +121,7 @@ def disturbance(t_held, prm, opt):
     return d0, d1, d2
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _noise3(seed, key, sigma, k, a0, a1, a2):
     if sigma <= 0.0:
         return a0, a1, a2
@@ -132,14 +132,14 @@ def _noise3(seed, key, sigma, k, a0, a1, a2):
     )
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _analytic_axis(t, offset, amplitude, w, phase):
     """Analytic attitude reference of one axis: ``offset + A sin(wt + phase)`` and its two derivatives."""
     s, c = math.sin(w * t + phase), math.cos(w * t + phase)
     return offset + amplitude * s, amplitude * w * c, -amplitude * w * w * s
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def attitude_of(x, opt):
     """Euler angles (φ, θ, ψ) from the plant block (Euler or quaternion model).
 
@@ -160,7 +160,7 @@ def _unwrap_near(angle, centre):
     return angle - 2.0 * math.pi * math.floor((angle - centre) / (2.0 * math.pi) + 0.5)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def reference_at(t, prm, opt, table, half_dt):
     """(η1d, η̇1d, η̈1d, ψd) of the configured reference."""
     kind = opt[L.OPT_REFERENCE]
@@ -190,6 +190,7 @@ def closed_loop_rhs(t, t_held, x, prm, opt, knots, table, half_dt, hold, ptrue, 
         dx: Output derivative, shape (STATE_SIZE,).
         log: Output log row, shape (LOG_SIZE,), written when ``do_log``.
         do_log: Whether to fill ``log``.
+
     """
     ctrl = opt[L.OPT_CONTROLLER]
     obs = opt[L.OPT_OBSERVER]

@@ -20,6 +20,9 @@ than the arithmetic and, on views of the shared batch arrays, serialise the ``pr
 threads on one cache line. :func:`run_element` allocates its work arrays once; the step
 loop :func:`_integrate` then runs without the runtime. A hot-path function that needs to
 allocate fails to compile ("NRT required but not enabled") rather than silently slowing down.
+Small per-call helpers are inlined at numba IR level (``inline="always"``: the call overhead
+with array arguments was about a tenth of a step); ``closed_loop_rhs`` itself is not (it
+would be inlined twice and make the first compilation about five times longer).
 """
 
 from __future__ import annotations
@@ -80,12 +83,12 @@ def initialise(x, prm, opt, knots, table, half_dt, ptrue, scratch, log):
             x[L.CTRL + a] = nu_a
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _norm3(a0, a1, a2):
     return math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def accumulate_metrics(n, t, dt, log, prev, met, duration, observer):
     """Update the in-loop metrics with the log row at step point ``n`` (time ``t``)."""
     e_pos = _norm3(log[L.C_x_ref] - log[L.C_x], log[L.C_y_ref] - log[L.C_y], log[L.C_z_ref] - log[L.C_z])
@@ -136,7 +139,7 @@ def accumulate_metrics(n, t, dt, log, prev, met, duration, observer):
     return e_pos
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def divergence_code(x, log, prm, e_pos):
     """Exit status of SPEC 6.3 at a step point: 0 ok, else the reason code of ``layout.STATUS_REASONS``.
 
@@ -184,6 +187,7 @@ def run_element(x0, prm, opt, keys, table, half_dt, dt, n_steps, A, bw, cc, samp
         save_every: Save every k-th step point into ``ts``.
         ts: Output rows, shape (n_save, LOG_SIZE); n_save may be 0.
         met: Output metrics, shape (METRIC_SIZE,).
+
     """
     ns = bw.shape[0]
     nx = x0.shape[0]

@@ -228,7 +228,7 @@ def translational_acceleration(vx, vy, vz, ax_b, ay_b, az_b, thrust, m, g, k_t):
 # --------------------------------------------------------------------------- quaternions
 @njit(cache=True, error_model="numpy", _nrt=False)
 def quaternion_from_euler(phi, theta, psi):
-    """Unit quaternion (w, x, y, z) of the ZYX rotation Rz(ψ)Ry(θ)Rx(φ)."""
+    """Return the unit quaternion (w, x, y, z) of the ZYX rotation Rz(ψ)Ry(θ)Rx(φ)."""
     cf, sf = math.cos(0.5 * phi), math.sin(0.5 * phi)
     ct, st = math.cos(0.5 * theta), math.sin(0.5 * theta)
     cp, sp = math.cos(0.5 * psi), math.sin(0.5 * psi)
@@ -274,6 +274,7 @@ def plant_derivative(state, forces, params, omega_sign: float = 1.0, disturbance
 
     Returns:
         The state derivative, shape (12,).
+
     """
     s = np.asarray(state, dtype=np.float64)
     f = np.maximum(np.asarray(forces, dtype=np.float64), 0.0)

@@ -52,7 +52,7 @@ def setpoint(t, prm):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def tabulated(t, table, half_dt):
-    """Reference sampled on the half-step grid: row ``j`` holds t = j·half_dt.
+    """Return the reference sampled on the half-step grid: row ``j`` holds t = j·half_dt.
 
     Row layout: ``x, y, z, vx, vy, vz, ax, ay, az, yaw``.
     """
@@ -85,6 +85,7 @@ def tabulate_trajectory(trajectory: Trajectory, duration: float, dt: float) -> n
 
     Returns:
         Array of shape (2·n_steps + 3, 10): ``x, y, z, vx, vy, vz, ax, ay, az, yaw``.
+
     """
     n = int(round(duration / dt))
     rows = 2 * n + 3
