@@ -44,13 +44,8 @@ def ensure_writable_parent(path: Path) -> None:
 
 
 @contextlib.contextmanager
-def atomic_directory(path: Path, *, replace: bool = True) -> Iterator[Path]:
-    """Yield a temporary directory that becomes ``path`` when the block succeeds.
-
-    On an exception the temporary directory is removed and ``path`` is left as
-    it was. An existing ``path`` is replaced only when the block succeeds.
-    """
-    path = Path(path).absolute()
+def _sibling_directory(path: Path) -> Iterator[Path]:
+    """Yield a fresh temporary directory beside ``path``; remove it if the block fails."""
     ensure_writable_parent(path)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
     _public(tmp, directory=True)
@@ -59,6 +54,18 @@ def atomic_directory(path: Path, *, replace: bool = True) -> Iterator[Path]:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+@contextlib.contextmanager
+def atomic_directory(path: Path, *, replace: bool = True) -> Iterator[Path]:
+    """Yield a temporary directory that becomes ``path`` when the block succeeds.
+
+    On an exception the temporary directory is removed and ``path`` is left as
+    it was. An existing ``path`` is replaced only when the block succeeds.
+    """
+    path = Path(path).absolute()
+    with _sibling_directory(path) as tmp:
+        yield tmp
     if path.exists():
         if not replace:
             shutil.rmtree(tmp, ignore_errors=True)
@@ -169,12 +176,6 @@ def merge_directory(tmp: Path, out: Path) -> None:
 def staged_output(out: Path) -> Iterator[Path]:
     """Yield a temporary directory beside ``out``; merge it into ``out`` when the block succeeds."""
     out = Path(out).absolute()
-    ensure_writable_parent(out)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
-    _public(tmp, directory=True)
-    try:
+    with _sibling_directory(out) as tmp:
         yield tmp
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     merge_directory(tmp, out)
