@@ -71,23 +71,26 @@ class SimSection(_Model):
         return self
 
 
+_DEFAULTS = DrillingParams()  # one source of truth for the geometry defaults (8.32)
+
+
 class PlantSection(_Model):
     """``[plant]``: EFFSZM geometry (8.32), parameters and C_f reading (SPEC 3.10, 6.8)."""
 
-    a: Positive = 0.305
-    b: Positive = 0.953
-    c: Positive = 1.407
-    d: Positive = 2.0
-    K_flex: Positive = 8.577e5
+    a: Positive = _DEFAULTS.a
+    b: Positive = _DEFAULTS.b
+    c: Positive = _DEFAULTS.c
+    d: Positive = _DEFAULTS.d
+    K_flex: Positive = _DEFAULTS.K_flex
     K_anis: Positive = 1.0
     WOB: Positive = 5e4
-    K_anis_nominal: Positive = 10.0
-    WOB_nominal: Positive = 8.9e4
-    K_anis_range: tuple[Positive, Positive] = (1.0, 10.0)
-    WOB_range: tuple[Positive, Positive] = (5e4, 8.9e4)
+    K_anis_nominal: Positive = _DEFAULTS.K_anis_nominal
+    WOB_nominal: Positive = _DEFAULTS.WOB_nominal
+    K_anis_range: tuple[Positive, Positive] = _DEFAULTS.K_anis_range
+    WOB_range: tuple[Positive, Positive] = _DEFAULTS.WOB_range
     cf_formula: Literal["regularized", "literal"] = "regularized"
     cf_singular_threshold: Positive = CF_SINGULAR_THRESHOLD
-    F_pad_max: Positive = 1e7
+    F_pad_max: Positive = _DEFAULTS.F_pad_max
     V_offset: Finite = 0.0
     V_amplitude: Finite = 0.0
     V_frequency: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
