@@ -97,29 +97,31 @@ def _table_with(
 
 def k_sensitivity(outputs: Sequence[ScenarioOutput]) -> list[SensitivityTable]:
     """Tables showing the results against the thrust coefficient ``k`` (SPEC 6.1)."""
-    tables: list[SensitivityTable] = []
     named = [o for o in outputs if "k-sensitivity" in o.name or "k_sensitivity" in o.name]
-    for out in named + _table_with(outputs, ("k", "plant.k"), {o.name for o in named}):
-        title = f"Thrust coefficient k: {out.name}"
+    return _sensitivity_tables(outputs, named, ("k", "plant.k"), "Thrust coefficient k", "plant.k")
+
+
+def _sensitivity_tables(
+    outputs: Sequence[ScenarioOutput], named: list[ScenarioOutput], columns: tuple[str, ...], label: str, key: str
+) -> list[SensitivityTable]:
+    """Tables of the named scenarios and of any other output whose table has one of ``columns``."""
+    tables: list[SensitivityTable] = []
+    for out in named + _table_with(outputs, columns, {o.name for o in named}):
+        title = f"{label}: {out.name}"
         frame = read_table(out.table) if out.table is not None else None
         if frame is not None:
             tables.append(_from_frame(title, out.name, frame))
         elif out.metrics:
-            tables.append(_from_variants(title, out, ("plant.k",)))
+            tables.append(_from_variants(title, out, (key,)))
     return tables
 
 
 def cf_sensitivity(outputs: Sequence[ScenarioOutput]) -> list[SensitivityTable]:
     """Tables showing the drilling results under the two ``C_f`` readings (SPEC 6.8)."""
-    tables: list[SensitivityTable] = []
     named = [o for o in outputs if o.chapter in (8, None) and "cf" in o.name.replace("case", "")]
-    for out in named + _table_with(outputs, ("cf_formula", "plant.cf_formula"), {o.name for o in named}):
-        title = f"C_f reading: {out.name}"
-        frame = read_table(out.table) if out.table is not None else None
-        if frame is not None:
-            tables.append(_from_frame(title, out.name, frame))
-        elif out.metrics:
-            tables.append(_from_variants(title, out, ("plant.cf_formula",)))
+    tables = _sensitivity_tables(
+        outputs, named, ("cf_formula", "plant.cf_formula"), "C_f reading", "plant.cf_formula"
+    )
     if tables:
         return tables
     drilling = [o for o in outputs if o.plant == "drilling" and o.metrics]

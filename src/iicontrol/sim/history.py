@@ -380,6 +380,24 @@ def make_history(
 
 
 @njit(cache=True)
+def _linear_rhs(a0, amats, tau_steps, hist, step, c, state, xd, out):
+    """``out = A0 state + Σ_j A_j x(s − τ_j)`` at node ``c`` of step ``step`` (delayed values from ``hist``)."""
+    n = state.shape[0]
+    m = tau_steps.shape[0]
+    for jd in range(m):
+        j, theta = delay_location(step, c, tau_steps[jd])
+        for q in range(n):
+            xd[jd, q] = history_lookup(hist, q, j, theta)[0]
+    for q in range(n):
+        acc = 0.0
+        for r in range(n):
+            acc += a0[q, r] * state[r]
+            for jd in range(m):
+                acc += amats[jd, q, r] * xd[jd, r]
+        out[q] = acc
+
+
+@njit(cache=True)
 def _linear_dde_kernel(a0, amats, tau_steps, hist, x0, h, n_steps, ta, tb, tc, s0):
     n = x0.shape[0]
     n_stage = tb.shape[0]
@@ -398,17 +416,7 @@ def _linear_dde_kernel(a0, amats, tau_steps, hist, x0, h, n_steps, ta, tb, tc, s
                     xs[q] = x[q]
             else:
                 stage_state(x, k, ta, i, h, xs)
-            for jd in range(m):
-                j, theta = delay_location(step, tc[i], tau_steps[jd])
-                for q in range(n):
-                    xd[jd, q] = history_lookup(hist, q, j, theta)[0]
-            for q in range(n):
-                acc = 0.0
-                for r in range(n):
-                    acc += a0[q, r] * xs[r]
-                    for jd in range(m):
-                        acc += amats[jd, q, r] * xd[jd, r]
-                k[i, q] = acc
+            _linear_rhs(a0, amats, tau_steps, hist, step, tc[i], xs, xd, k[i])
             if i == 0:
                 for q in range(n):
                     ys[step, q] = x[q]
@@ -421,17 +429,7 @@ def _linear_dde_kernel(a0, amats, tau_steps, hist, x0, h, n_steps, ta, tb, tc, s
         if step < n_steps:
             combine_stages(x, k, tb, h)
             # left-limit derivative at the new point: the delayed values of this step's segment
-            for jd in range(m):
-                j, theta = delay_location(step, 1.0, tau_steps[jd])
-                for q in range(n):
-                    xd[jd, q] = history_lookup(hist, q, j, theta)[0]
-            for q in range(n):
-                acc = 0.0
-                for r in range(n):
-                    acc += a0[q, r] * x[r]
-                    for jd in range(m):
-                        acc += amats[jd, q, r] * xd[jd, r]
-                left[q] = acc
+            _linear_rhs(a0, amats, tau_steps, hist, step, 1.0, x, xd, left)
     return ys, dys
 
 
