@@ -7,7 +7,7 @@ from typing import Any
 
 import pytest
 
-from iicontrol.scenarios.config import QuadrotorConfig, apply_overrides, validate_quadrotor
+from iicontrol.quadrotor.config import QuadrotorConfig, apply_overrides, validate_quadrotor
 
 
 def short_config(duration: float = 2.0, **dotted: Any) -> QuadrotorConfig:

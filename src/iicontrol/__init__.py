@@ -14,7 +14,7 @@ from pathlib import Path
 
 __version__ = "0.1.0"
 
-_COMPILED_SOURCES = ("quadrotor", "drilling", "adaptive", "sim", "scenarios/signals.py", "layout.py")
+_COMPILED_SOURCES = ("quadrotor", "drilling", "adaptive", "sim", "scenarios")
 
 
 def _compiled_source_fingerprint() -> str:

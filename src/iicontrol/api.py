@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ConfigError
-from .scenarios.config import QuadrotorConfig, validate_quadrotor
+from .quadrotor.config import QuadrotorConfig, validate_quadrotor
 from .scenarios.registry import (
     RunRequest,
     Scenario,
@@ -122,7 +122,7 @@ def make_config(scenario: str | None = None, variant: str | None = None, **overr
     """
     dotted = {k.replace("__", "."): v for k, v in overrides.items()}
     if scenario is None:
-        from .scenarios.config import apply_overrides
+        from .quadrotor.config import apply_overrides
 
         return validate_quadrotor(apply_overrides({}, dotted))
     scn = load_scenario(scenario)

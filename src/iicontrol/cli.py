@@ -39,7 +39,7 @@ def _console(stderr: bool = False):
 
 def parse_overrides(items: list[str] | None) -> dict:
     """``["a.b=1", ...]`` -> ``{"a.b": 1}`` with TOML-literal values."""
-    from .scenarios.config import parse_assignment
+    from .quadrotor.config import parse_assignment
 
     return dict(parse_assignment(item) for item in items or [])
 

@@ -32,7 +32,7 @@ def _fmt(value) -> str:
 def _parse_q(text: str | None):
     if text is None:
         return None
-    from .scenarios.config import parse_value
+    from .quadrotor.config import parse_value
 
     value = parse_value(text)
     if isinstance(value, str):

@@ -17,7 +17,7 @@ import pytest
 import scipy.io
 
 from iicontrol.cli import main
-from iicontrol.scenarios.config import validate_quadrotor
+from iicontrol.quadrotor.config import validate_quadrotor
 from iicontrol.scenarios.registry import load_scenario
 
 SHORT = ["--set", "sim.duration=2"]

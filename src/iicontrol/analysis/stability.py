@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
-from ..scenarios.config import QuadrotorConfig, apply_overrides, validate_quadrotor
+from ..quadrotor.config import QuadrotorConfig, apply_overrides, validate_quadrotor
 
 #: Parameters whose relative amplitude A is varied, with their default frequencies, rad/s (SPEC 6.7).
 DEFAULT_FREQUENCIES: dict[str, float] = {"k_r": 2.0, "I_R": 3.0}

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError, SimulationError
-from ..scenarios.config import QuadrotorConfig, parse_value, validate_quadrotor
+from ..quadrotor.config import QuadrotorConfig, parse_value, validate_quadrotor
 
 #: Environment variable naming chunk indices that fail on purpose (comma-separated), for tests.
 FAIL_ENV = "IICONTROL_SWEEP_FAIL_CHUNKS"

@@ -21,7 +21,7 @@ rotational drag poles ``−k_r/I_x``, ``−k_r/I_y``, ``−k_r/I_z``.
 :func:`closed_loop_system` wraps the compiled joint right-hand side
 :func:`iicontrol.quadrotor.closed_loop.closed_loop_rhs` of a scenario configuration (plant,
 outer loop, tracking differentiator, inner loop, observer; joint state of
-:mod:`iicontrol.layout`) as a system without inputs, so that an adaptive solver
+:mod:`iicontrol.quadrotor.layout`) as a system without inputs, so that an adaptive solver
 (``control.input_output_response``) can integrate exactly the closed loop that the engine
 integrates with fixed-step RK4 (``sim.control = "continuous"``, SPEC 6.5).
 
@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import layout as L
+from ..quadrotor import layout as L
 from ..errors import ConfigError
 from ..quadrotor.model import mixer_inverse, plant_derivative
 from ..quadrotor.params import PLANT_PARAM_NAMES, QuadrotorParams
@@ -70,7 +70,7 @@ PLANT_STATES: tuple[str, ...] = ("x", "y", "z", "vx", "vy", "vz", "phi", "theta"
 THRUST_INPUTS: tuple[str, ...] = ("thrust", "tau_p", "tau_q", "tau_r")
 #: Inputs of :func:`plant_system` with ``inputs="rotor_forces"`` (N).
 ROTOR_INPUTS: tuple[str, ...] = ("f1", "f2", "f3", "f4")
-#: Default outputs of :func:`closed_loop_system` (engine column names, :data:`iicontrol.layout.COLUMNS`).
+#: Default outputs of :func:`closed_loop_system` (engine column names, :data:`iicontrol.quadrotor.layout.COLUMNS`).
 DEFAULT_CLOSED_LOOP_OUTPUTS: tuple[str, ...] = PLANT_STATES + (
     "x_ref", "y_ref", "z_ref", "phi_ref", "theta_ref", "psi_ref", "thrust", "tau_p", "tau_q", "tau_r",
 )  # fmt: skip
@@ -184,7 +184,7 @@ def plant_system(
 
 # --------------------------------------------------------------------------- closed loop
 def joint_state_names(attitude: str = "euler") -> tuple[str, ...]:
-    """Names of the joint closed-loop state of :mod:`iicontrol.layout` (``STATE_SIZE`` entries).
+    """Names of the joint closed-loop state of :mod:`iicontrol.quadrotor.layout` (``STATE_SIZE`` entries).
 
     Plant block (13): position, velocity, attitude (``phi theta psi att_pad`` for the Euler
     model, ``qw qx qy qz`` for the quaternion model), body rates; tracking differentiator
@@ -222,7 +222,7 @@ class CompiledLoop:
 
 
 def as_config(cfg):
-    """Return a validated :class:`~iicontrol.scenarios.config.QuadrotorConfig` from a config or a mapping.
+    """Return a validated :class:`~iicontrol.quadrotor.config.QuadrotorConfig` from a config or a mapping.
 
     ``None`` gives the SPEC defaults; a mapping is validated like a TOML file (SPEC 6.13).
 
@@ -230,7 +230,7 @@ def as_config(cfg):
         ConfigError: For an invalid mapping or an object of another type.
 
     """
-    from ..scenarios.config import QuadrotorConfig, validate_quadrotor
+    from ..quadrotor.config import QuadrotorConfig, validate_quadrotor
 
     if cfg is None:
         return QuadrotorConfig()
@@ -244,7 +244,7 @@ def as_config(cfg):
 def uncertainty_knots(prm: np.ndarray, opt: np.ndarray) -> np.ndarray:
     """Knots of every ``kind = "gauss"`` uncertain parameter over ``sim.duration`` (as the kernel)."""
     from ..quadrotor.simulate import UNCERTAINTY_KEYS
-    from ..scenarios.signals import gauss_knots
+    from ..sim.signals import gauss_knots
 
     duration = prm[L.P_duration]
     kinds = [int(opt[L.OPT_UNC_KIND + j]) for j in range(L.N_PLANT)]
@@ -266,7 +266,7 @@ def compile_closed_loop(cfg) -> CompiledLoop:
     """Build the compiled inputs and the initial joint state of one configuration.
 
     Args:
-        cfg: A validated :class:`~iicontrol.scenarios.config.QuadrotorConfig`.
+        cfg: A validated :class:`~iicontrol.quadrotor.config.QuadrotorConfig`.
 
     Raises:
         ConfigError: If ``sim.control`` is ``"sampled"`` (a held control is not a vector field).
@@ -309,9 +309,9 @@ def closed_loop_system(
     SPEC 6.11) is the system's attribute ``x0`` (also ``sys.compiled.x0``).
 
     Args:
-        cfg: Validated :class:`~iicontrol.scenarios.config.QuadrotorConfig`, or a plain mapping
+        cfg: Validated :class:`~iicontrol.quadrotor.config.QuadrotorConfig`, or a plain mapping
             validated like a scenario file (default: the SPEC defaults).
-        outputs: Engine column names to output (any of :data:`iicontrol.layout.COLUMNS`).
+        outputs: Engine column names to output (any of :data:`iicontrol.quadrotor.layout.COLUMNS`).
         name: System name.
 
     Returns:

@@ -58,7 +58,7 @@ try:
 except ImportError as exc:  # pragma: no cover - exercised only without the optional dependency
     raise ImportError("iicontrol.interop.gym_env needs Gymnasium: pip install 'iicontrol[gym]'") from exc
 
-from .. import layout as L
+from ..quadrotor import layout as L
 from ..errors import ConfigError
 from ..quadrotor.attitude_ii import ii_torque
 from ..quadrotor.closed_loop import disturbance, reference_at, true_parameters
@@ -93,7 +93,7 @@ _MODES = {"torque": MODE_TORQUE, "attitude": MODE_ATTITUDE}
 _YAW = {"rate": True, "angle": False}
 #: Joint state of the environment: plant (12), differentiator X1, X2 (6), yaw command ψd (1).
 N_STATE = 19
-#: Divergence reasons (codes 1-4 as :data:`iicontrol.layout.STATUS_REASONS`, SPEC 6.3).
+#: Divergence reasons (codes 1-4 as :data:`iicontrol.quadrotor.layout.STATUS_REASONS`, SPEC 6.3).
 REASONS = {
     0: None,
     1: L.STATUS_REASONS[1],
@@ -278,7 +278,7 @@ class QuadrotorTrackEnv(gymnasium.Env):
     """Reference tracking with the quadrotor of SPEC 3.1 (see the module docstring for the spaces).
 
     Args:
-        config: :class:`~iicontrol.scenarios.config.QuadrotorConfig` or a mapping (validated like a
+        config: :class:`~iicontrol.quadrotor.config.QuadrotorConfig` or a mapping (validated like a
             scenario file); default: built from ``scenario``/``variant``/``overrides``
             (``iicontrol.api.make_config``), i.e. the SPEC defaults (helix) when none is given.
         scenario: Scenario name or TOML path (ignored when ``config`` is given).

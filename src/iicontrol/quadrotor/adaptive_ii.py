@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from ..layout import P
+from .layout import P
 from .model import I_IX, I_IY, I_IZ, body_rates_from_euler_rates_trig, euler_trig
 
 _GK = P["adapt_gamma_kr"]

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from ..layout import P
+from .layout import P
 from .attitude_ii import inertial_compensation
 from .model import (
     I_IX,

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from ..layout import P
+from .layout import P
 from .model import (
     I_IX,
     I_IY,

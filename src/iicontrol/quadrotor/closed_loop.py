@@ -22,8 +22,8 @@ import math
 
 from numba import njit
 
-from .. import layout as L
-from ..scenarios.signals import (
+from . import layout as L
+from ..sim.signals import (
     KEY_ATTITUDE_NOISE,
     KEY_DISTURBANCE,
     KEY_POSITION_NOISE,

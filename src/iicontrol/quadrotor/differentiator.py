@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from ..layout import P
+from .layout import P
 
 _LAM = P["Lambda"]
 

@@ -32,8 +32,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .. import layout as L
-from ..scenarios.signals import gauss_knots
+from . import layout as L
+from ..sim.signals import gauss_knots
 from .closed_loop import CTRL_STATES, attitude_of, closed_loop_rhs
 
 _M = L.M

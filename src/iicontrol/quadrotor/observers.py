@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..layout import P
+from .layout import P
 
 _LAM = P["obs_lambda"]
 _L1 = P["obs_l1"]

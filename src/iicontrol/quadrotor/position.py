@@ -18,7 +18,7 @@ import math
 
 from numba import njit
 
-from ..layout import P
+from .layout import P
 from .model import I_G, I_KT, I_M, thrust_axis
 
 _KP = P["kp"]

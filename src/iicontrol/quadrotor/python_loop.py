@@ -82,10 +82,10 @@ from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from .. import layout as L
+from . import layout as L
 from ..errors import ConfigError
-from ..scenarios.config import QuadrotorConfig
-from ..scenarios.signals import (
+from .config import QuadrotorConfig
+from ..sim.signals import (
     KEY_ATTITUDE_NOISE,
     KEY_POSITION_NOISE,
     KEY_RATE_NOISE,

@@ -20,7 +20,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numba import njit
 
-from ..layout import P
+from .layout import P
 
 _R = P["ref_radius"]
 _W = P["ref_omega"]

@@ -1,6 +1,6 @@
 """Build compiled inputs from validated configurations, run the kernel, and name the outputs.
 
-``simulate(configs)`` runs a list of :class:`~iicontrol.scenarios.config.QuadrotorConfig`
+``simulate(configs)`` runs a list of :class:`~iicontrol.quadrotor.config.QuadrotorConfig`
 as one batch (one code path for B >= 1) and returns one
 :class:`~iicontrol.sim.result.Result` per element. Elements of a batch must share
 ``sim.duration``, ``sim.dt``, ``sim.integrator``, ``sim.control`` and
@@ -15,10 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import layout as L
+from . import layout as L
 from ..errors import ConfigError
-from ..scenarios.config import QuadrotorConfig
-from ..scenarios.signals import signal_key
+from .config import QuadrotorConfig
+from ..sim.signals import signal_key
 from ..sim.result import Result
 from ..sim.tableau import get_tableau
 from .model import quaternion_from_euler
@@ -32,7 +32,7 @@ MAX_TIMESERIES_BYTES = 4 * 2**30
 
 
 def build_element(cfg: QuadrotorConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Return ``(x0, prm, opt)`` for one configuration (layout of :mod:`iicontrol.layout`)."""
+    """Return ``(x0, prm, opt)`` for one configuration (layout of :mod:`iicontrol.quadrotor.layout`)."""
     prm = np.zeros(L.PARAM_SIZE)
     opt = np.zeros(L.OPT_SIZE, dtype=np.int64)
     S = L.PARAM_SLICES

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError, UnknownNameError
-from .config import CONTROLLER_NAMES, apply_overrides, validate_quadrotor
+from ..quadrotor.config import CONTROLLER_NAMES, apply_overrides, validate_quadrotor
 
 _DATA = "data"
 

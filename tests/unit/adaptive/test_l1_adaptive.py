@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 from scipy.linalg import solve_continuous_lyapunov
 
-from iicontrol import layout as L
+from iicontrol.quadrotor import layout as L
 from iicontrol.adaptive.l1_norm import quadrotor_l1_condition
 from iicontrol.adaptive.projection import project3, projection
 from iicontrol.quadrotor.adaptive_l1 import l1_derivatives

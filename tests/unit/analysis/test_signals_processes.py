@@ -7,8 +7,8 @@ import pytest
 
 from iicontrol.errors import ConfigError
 from iicontrol.quadrotor.simulate import simulate
-from iicontrol.scenarios.config import validate_quadrotor
-from iicontrol.scenarios.signals import gauss_process, uncertain_parameter, uniform_disturbance
+from iicontrol.quadrotor.config import validate_quadrotor
+from iicontrol.sim.signals import gauss_process, uncertain_parameter, uniform_disturbance
 
 T = np.linspace(0.0, 60.0, 6001)
 

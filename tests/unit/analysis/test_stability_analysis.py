@@ -17,7 +17,7 @@ import pytest
 from iicontrol.analysis.stability import find_a_star, stability_map, uncertainty_overrides, vary
 from iicontrol.errors import ConfigError
 from iicontrol.quadrotor.simulate import simulate
-from iicontrol.scenarios.config import validate_quadrotor
+from iicontrol.quadrotor.config import validate_quadrotor
 
 K_R, I_X, MU = 0.105, 0.0069, 8.0
 

@@ -16,7 +16,7 @@ import pytest
 
 control = pytest.importorskip("control")
 
-from iicontrol import layout as L  # noqa: E402
+from iicontrol.quadrotor import layout as L  # noqa: E402
 from iicontrol.api import make_config, simulate  # noqa: E402
 from iicontrol.errors import ConfigError  # noqa: E402
 from iicontrol.interop.control import (  # noqa: E402

@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 import scipy.io
 
-from iicontrol import layout as L
+from iicontrol.quadrotor import layout as L
 from iicontrol.api import make_config, simulate
 from iicontrol.cli import main
 from iicontrol.errors import ConfigError

@@ -58,7 +58,7 @@ def test_f13_gains_agree_with_python_control_place(poles):
 
 
 def test_config_fills_the_luenberger_gains_from_the_poles(make_short_config):
-    from iicontrol import layout as L
+    from iicontrol.quadrotor import layout as L
 
     prm = _prm(make_short_config, **{"observer.kind": "luenberger", "observer.poles": [8.0, 12.0]})
     l1, l2 = luenberger_gains(8.0, 12.0, KAPPA)
@@ -85,7 +85,7 @@ def _ii_open_loop(prm, kappa_true, kappa_hat, x0, v0, T, u_fun):
 
 
 def _lam_slice():
-    from iicontrol import layout as L
+    from iicontrol.quadrotor import layout as L
 
     return L.PARAM_SLICES["obs_lambda"]
 

@@ -8,7 +8,7 @@ import tomllib
 import pytest
 
 from iicontrol.errors import ConfigError
-from iicontrol.scenarios.config import (
+from iicontrol.quadrotor.config import (
     QuadrotorConfig,
     apply_overrides,
     parse_assignment,

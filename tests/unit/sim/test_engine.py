@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from iicontrol import layout as L
+from iicontrol.quadrotor import layout as L
 from iicontrol.api import make_config, simulate
 from iicontrol.quadrotor.simulate import run_kernel
 

@@ -7,7 +7,7 @@ out here once; every other module refers to these names instead of raw indices.
 
 from __future__ import annotations
 
-from .quadrotor.params import PLANT_PARAM_NAMES
+from .params import PLANT_PARAM_NAMES
 
 # --------------------------------------------------------------------------- joint state
 #: Plant block: position (3), velocity (3), attitude (Euler 3 or quaternion 4), body rates (3).

@@ -17,7 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from pydantic.functional_validators import BeforeValidator
 
 from ..errors import ConfigError
-from ..quadrotor.params import PLANT_PARAM_NAMES, QuadrotorParams
+from .params import PLANT_PARAM_NAMES, QuadrotorParams
 
 
 def _vec3(value: Any) -> list[float]:
