@@ -1,12 +1,13 @@
 """Bare-PD numba yardstick: the cheapest honest quadrotor closed loop this machine can run.
 
 12 states (position, velocity, Euler angles, body rates), the Table 4.1 rigid body of
-SPEC 3.1 without rotors (thrust and torques applied directly), a PD position loop on
-the helix of SPEC section 2 with the attitude extraction (5.41)-(5.42), a PD attitude
+(4.10), (4.14) with the corrected J2 (4.5) (docs/model.md#quadrotor-plant) without rotors
+(thrust and torques applied directly), a PD position loop on the default helix
+(docs/model.md#reference-trajectories) with the attitude extraction (5.41)-(5.42), a PD attitude
 loop with the same error dynamics as the I&I law (``γμ``, ``γ+μ``), classical RK4 at a
 fixed step, and ``prange`` over the batch. No tracking differentiator, no Ω, no mixer,
 no observers, no per-step metrics or logging: it is what ``benchmarks/bench_engine.py``
-measures the full engine against ("fraction of the yardstick", issue 8).
+measures the full engine against (the "fraction of the yardstick" target).
 
 Usage::
 
@@ -107,7 +108,7 @@ def run_pd(S, dt, n_steps, out):
 
 
 def initial_states(batch: int) -> np.ndarray:
-    """Start at (1, 0, 0), at rest and level (SPEC section 2), shape (B, 12)."""
+    """Start at (1, 0, 0), at rest and level (the default initial state), shape (B, 12)."""
     S = np.zeros((batch, 12))
     S[:, 0] = 1.0
     return S

@@ -18,7 +18,8 @@ from pathlib import Path
 from iicontrol.drilling import kernel as kn
 from iicontrol.drilling.config import steps_of, validate_config
 from iicontrol.drilling.simulate import build_kernel_inputs, derivative_breaks
-from iicontrol.sim.history import delay_steps, make_history, rk_tableau
+from iicontrol.sim.history import delay_steps, make_history
+from iicontrol.sim.tableau import get_tableau
 
 CASES = {
     "ii-adaptive": {"inner": {"controller": "ii-adaptive"}, "plant": {"K_anis": 1.0, "WOB": 5e4}},
@@ -36,7 +37,8 @@ def time_case(data: dict, repeat: int) -> dict:
     p, x0 = build_kernel_inputs(cfg)
     h = cfg.sim.ds
     tau = delay_steps([cfg.plant.b, cfg.plant.d], h)
-    ta, tb, tc = rk_tableau(cfg.sim.integrator)
+    tab = get_tableau(cfg.sim.integrator)
+    ta, tb, tc = tab.a, tab.b, tab.c
     n = steps_of(cfg)
     breaks = derivative_breaks(cfg, tau)
 

@@ -1,4 +1,4 @@
-"""Throughput of the compiled quadrotor engine against the bare-PD yardstick (issue 2 item 12, issue 8).
+"""Throughput of the compiled quadrotor engine against the bare-PD yardstick, with its throughput targets.
 
 Writes ``benchmarks/results/engine.json`` (list ``runs``, one object per measurement with
 ``engine``, ``B``, ``dt``, ``sim_seconds``, ``wall_seconds``, ``steps_per_s``,
@@ -44,12 +44,14 @@ from machine import load_average, machine_info  # noqa: E402
 
 DT = 1e-3
 DURATION = 30.0
-TARGETS = {  # issue 2 item 12 (foundation) and issue 8, on this 2-core machine
-    "B1_steps_per_s": {"foundation": 1.0e6, "issue8": 2.0e6},
-    "B10000_vehicle_steps_per_s": {"foundation": 2.0e6, "issue8": 5.0e6},
-    "fraction_of_yardstick": {"issue8": 0.40},
-    "per_step_cost_ratio_max": {"issue8": 3.0},
-    "warm_start_s_max": {"issue8": 1.0},
+#: Throughput targets on the 2-core reference machine: ``minimum`` is what a release must reach,
+#: ``goal`` what the optimised kernels aim for.
+TARGETS = {
+    "B1_steps_per_s": {"minimum": 1.0e6, "goal": 2.0e6},
+    "B10000_vehicle_steps_per_s": {"minimum": 2.0e6, "goal": 5.0e6},
+    "fraction_of_yardstick": {"goal": 0.40},
+    "per_step_cost_ratio_max": {"goal": 3.0},
+    "warm_start_s_max": {"goal": 1.0},
 }
 
 
@@ -173,7 +175,7 @@ def per_step_costs(ii_ns: float, quick: bool) -> dict:
         for name in ("ii-adaptive", "l1-adaptive"):
             d = bench_drilling.time_case(bench_drilling.CASES[name], 1 if quick else 3)
             costs[f"drilling/{name}"] = {"ns_per_step": 1e9 / d["steps_per_s"], "steps": d["steps"]}
-    except Exception as exc:  # the drilling kernel belongs to another issue; record, do not fail
+    except Exception as exc:  # a failing drilling kernel is recorded here, not fatal to this benchmark
         costs["drilling_error"] = f"{type(exc).__name__}: {exc}"
     for v in costs.values():
         if isinstance(v, dict) and "ns_per_step" in v:
@@ -204,7 +206,7 @@ print(before, status("VmHWM:"))
 
 
 def memory(batches: list[int], duration: float) -> list[dict]:
-    """Peak RSS of a process that runs B vehicles (SPEC 6.14 defaults: time series only for B <= 100)."""
+    """Peak RSS of a process that runs B vehicles (by default time series only for B <= 100, docs/model.md)."""
     rows = []
     for b in batches:
         r = subprocess.run([sys.executable, "-c", _RSS, str(b), str(duration)], capture_output=True, text=True)

@@ -1,4 +1,4 @@
-"""iicontrol against RotorPy, measured side by side in one invocation (issue 8, item 2).
+"""iicontrol against RotorPy, measured side by side in one invocation.
 
 RotorPy (``pip install rotorpy``) is never a dependency of iicontrol: this script creates
 its own virtual environment (``benchmarks/.rotorpy-venv``, gitignored) and runs RotorPy
@@ -11,7 +11,7 @@ run of each is compared. ``--batched`` adds RotorPy's batched simulator (it need
 ``pip install torch==2.13.0`` in that environment; not for CI) at B = 100 and 1000.
 
 Both sides keep what a user gets by default: RotorPy returns full histories; iicontrol keeps
-time series for B <= 100 and metrics only above (SPEC 6.14).
+time series for B <= 100 and metrics only above (docs/model.md#run-directories).
 
 Usage::
 

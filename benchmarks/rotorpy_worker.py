@@ -9,7 +9,7 @@ this process keeps RotorPy imported. Requests::
     {"case": "quit"}
 
 RotorPy has no helix trajectory class, so :class:`HelixTraj` gives it the helix of
-iicontrol's SPEC section 2 (radius 1 m, 0.5 rad/s, climb 0.1 m/s, yaw 0) through its
+iicontrol's default reference (radius 1 m, 0.5 rad/s, climb 0.1 m/s, yaw 0) through its
 trajectory interface (``update(t)`` returning the flat outputs and their derivatives).
 """
 

@@ -1,7 +1,8 @@
 """python-control interop: linearise the quadrotor at hover, design an LQR, fly the nonlinear plant.
 
-The linearisation has the closed-form spectrum of SPEC 3.1 at hover: six integrators, the
-translational drag poles −k_t/m and the rotational drag poles −k_r/I (docs/tutorial.md, section 6).
+The linearisation of the plant (docs/model.md#quadrotor-plant) at hover has a closed-form
+spectrum: six integrators, the translational drag poles −k_t/m and the rotational drag poles
+−k_r/I (docs/tutorial.md, section 6).
 """
 
 import control

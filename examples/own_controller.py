@@ -31,7 +31,7 @@ class EulerPID:
         return np.subtract(y.eta, ref.eta_d)
 
     def output(self, t, xc, y, ref):
-        """Body torque τ, N·m (ν̇2,des = J2⁻¹(a_des − J̇2 ν2), SPEC 3.5A)."""
+        """Body torque τ, N·m (ν̇2,des = J2⁻¹(a_des − J̇2 ν2), as in docs/model.md#euler-coordinate-ii-law)."""
         p, (phi, theta, _), nu = self.p, y.eta, np.asarray(y.nu)
         eta_dot = np.array(model.euler_rates(phi, theta, *nu))  # η̇2 = J2(η2) ν2
         e, e_dot = np.subtract(y.eta, ref.eta_d), eta_dot - ref.rate

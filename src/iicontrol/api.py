@@ -13,19 +13,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .errors import ConfigError
-from .quadrotor.config import QuadrotorConfig, validate_quadrotor
-from .scenarios.registry import (
-    RunRequest,
-    Scenario,
-    get_runner,
-    list_scenarios,
-    load_scenario,
-    scenario_names,
-)
-from .sim.result import Result
+from .scenarios.registry import Scenario, list_scenarios, load_scenario, scenario_names
+
+if TYPE_CHECKING:
+    from .experiments.common import ProgressFactory, ScenarioOutcome
+    from .quadrotor.config import QuadrotorConfig
+    from .sim.result import Result
 
 __all__ = [
     "run",
@@ -38,21 +33,8 @@ __all__ = [
     "make_config",
     "bound",
     "sweep",
+    "Scenario",
 ]
-
-
-def _select(scn: Scenario, variant: str | None, controller: str | None) -> tuple[Scenario, list[str]]:
-    if variant is not None and controller is not None and variant != controller:
-        raise ConfigError("--variant and --controller name different variants; give one")
-    name = variant or controller
-    if name is None:
-        return scn, scn.variant_names()
-    if variant is not None and scn.variants and variant in scn.variants:
-        return scn, [variant]
-    if variant is not None and scn.variants and controller is None:
-        scn.resolve(variant)  # raises UnknownNameError naming the variants
-    narrowed = scn.with_controller_variant(name)
-    return narrowed, [name]
 
 
 def run_scenario(
@@ -63,41 +45,32 @@ def run_scenario(
     overrides: Mapping[str, Any] | None = None,
     out: str | Path | None = None,
     fmt: str = "parquet",
-    progress: bool = False,
-    options: Mapping[str, Any] | None = None,
-):
-    """Run a scenario with its runner and return a :class:`~iicontrol.scenarios.runners.ScenarioOutcome`.
+    progress: bool | ProgressFactory = False,
+) -> ScenarioOutcome:
+    """Run a scenario with its runner and return a :class:`~iicontrol.experiments.common.ScenarioOutcome`.
 
     Args:
         scenario: Shipped scenario name (``iicontrol list``) or a path to a TOML file.
         variant: Run one variant only.
         controller: Alias of ``variant`` for variants named after controllers; for other
             names, runs the base configuration with ``inner.controller`` set to it.
-        overrides: Dotted-key overrides (``{"inner.mu": 10}``), applied after the variant's.
-        out: Directory to write (SPEC 6.14); None keeps results in memory only.
+        overrides: Dotted-key overrides (``{"inner.mu": 10}``), applied after the variant's; the
+            runner's settings too (``{"uncertain.a_max": 20.0}``, ``{"observers.compare": False}``).
+        out: Directory to write (config, time series, metrics, figures); None keeps results in memory only.
         fmt: Time-series format: ``parquet``, ``csv`` or ``mat``.
-        progress: Show a progress bar.
-        options: Runner-specific options.
+        progress: Show a progress bar (True), or a progress factory
+            (:data:`~iicontrol.experiments.common.ProgressFactory`).
+
+    Raises:
+        ConfigError: On bad input, before anything runs.
 
     """
-    from .sim.result import TIMESERIES_FORMATS
+    from .experiments.registry import run_scenario as _run_scenario
 
-    if fmt not in TIMESERIES_FORMATS:
-        raise ConfigError(f"--format: unknown format {fmt!r}; allowed: {', '.join(TIMESERIES_FORMATS)}")
-    if out is not None and Path(out).exists() and not Path(out).is_dir():
-        raise ConfigError(f"--out: {out} exists and is not a directory")
-    scn = load_scenario(scenario)
-    scn, variants = _select(scn, variant, controller)
-    request = RunRequest(
-        scenario=scn,
-        variants=variants,
-        overrides=dict(overrides or {}),
-        out=Path(out) if out is not None else None,
-        fmt=fmt,
+    return _run_scenario(
+        scenario, variant=variant, controller=controller, overrides=overrides, out=out, fmt=fmt,
         progress=progress,
-        options=dict(options or {}),
-    )
-    return get_runner(scn.runner)(request)
+    )  # fmt: skip
 
 
 def run(
@@ -116,13 +89,14 @@ def run(
 
 
 def make_config(scenario: str | None = None, variant: str | None = None, **overrides: Any) -> QuadrotorConfig:
-    """Return a validated quadrotor configuration: SPEC defaults, or a scenario's variant, with overrides.
+    """Return a validated quadrotor configuration: the defaults, or a scenario's variant, with overrides.
 
     Overrides use dotted keys with ``__`` for dots: ``make_config(inner__mu=10)``.
     """
     dotted = {k.replace("__", "."): v for k, v in overrides.items()}
     if scenario is None:
-        from .quadrotor.config import apply_overrides
+        from .overrides import apply_overrides
+        from .quadrotor.config import validate_quadrotor
 
         return validate_quadrotor(apply_overrides({}, dotted))
     scn = load_scenario(scenario)
@@ -146,6 +120,7 @@ def simulate(
             every element instead of its ``[reference]``.
 
     """
+    from .quadrotor.config import QuadrotorConfig
     from .quadrotor.references import tabulate_trajectory
     from .quadrotor.simulate import simulate as _simulate
 
@@ -167,7 +142,7 @@ def simulate_batch(configs: Sequence[QuadrotorConfig]):
 
 
 def bound(mu: float = 8.0, gamma: float = 20.0, **kwargs: Any):
-    """Theorem 5.2 as corrected in SPEC §1 (the ``iicontrol bound`` command).
+    """Theorem 5.2 as corrected (docs/errata.md, chapter 5; the ``iicontrol bound`` command).
 
     Returns a :class:`~iicontrol.analysis.robustness.BoundReport` (P, λmin/λmax(P), λmin(Q),
     admissible δ1, ``‖α‖`` of an amplitude, certification, corrected ultimate bound b);
@@ -179,7 +154,7 @@ def bound(mu: float = 8.0, gamma: float = 20.0, **kwargs: Any):
 
 
 def sweep(scenario: str | Path, grid: Sequence[str], **kwargs: Any):
-    """Run a parameter sweep (SPEC 6.15; the ``iicontrol sweep`` command).
+    """Run a parameter sweep (the ``iicontrol sweep`` command).
 
     Returns a :class:`~iicontrol.analysis.sweep.SweepOutcome` whose ``table`` has one row per
     run; keyword arguments (``seeds``, ``variants``, ``overrides``, ``out``, ``executor``,

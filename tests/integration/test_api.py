@@ -28,12 +28,14 @@ def test_run_one_variant_in_memory(tmp_path, monkeypatch):
         res["nope"]
 
 
-def test_spec_headline_numbers_of_ch5_nominal():
-    """SPEC 3.4: at the binding defaults (continuous RK4, 1 ms, 30 s) max error over [20, 30] s."""
+def test_headline_numbers_of_ch5_nominal():
+    """At the pinned defaults (continuous RK4, 1 ms, 30 s; docs/model.md): max error over [20, 30] s."""
     results = api.run("ch5-nominal")
     assert set(results) == {"ii", "backstepping"}
-    assert results["ii"].metrics["pos_err_max_20_30"] == pytest.approx(1.294e-3, abs=6e-7)
-    assert results["backstepping"].metrics["pos_err_max_20_30"] == pytest.approx(1.406e-3, abs=6e-7)
+    # docs/tutorial.md and docs/model.md (inner loops): 1.29e-3 m (ii) and 1.41e-3 m (backstepping), three
+    # significant digits; the tolerance is half a unit of the last digit (exact values: tests/regression)
+    assert results["ii"].metrics["pos_err_max_20_30"] == pytest.approx(1.29e-3, abs=5e-6)
+    assert results["backstepping"].metrics["pos_err_max_20_30"] == pytest.approx(1.41e-3, abs=5e-6)
     for res in results.values():
         assert res.status == "ok" and res.metrics["clipped_steps"] == 0
         assert set(("pos_err_rms", "pos_err_rms_after_10", "att_err_rms", "effort_tau", "tv_tau")) <= set(

@@ -83,8 +83,8 @@ def test_ch6_one_variant_skips_the_comparison(tmp_path, capsys):
 
 @pytest.mark.parametrize(
     ("setting", "field"),
-    [("extra.pole_ratio=0.5", "extra.pole_ratio"), ("extra.tradeoff_lambda=[-1.0]", "extra.tradeoff_lambda"),
-     ("observer.kind=none", "observer.kind")],
+    [("observers.pole_ratio=0.5", "observers.pole_ratio"),
+     ("observers.tradeoff_lambda=[-1.0]", "observers.tradeoff_lambda.0"), ("observer.kind=none", "observer.kind")],
 )  # fmt: skip
 def test_ch6_bad_settings_exit_2_and_write_nothing(tmp_path, capsys, setting, field):
     out = tmp_path / "bad"

@@ -1,4 +1,4 @@
-"""The command line on good and bad input: run directories (SPEC 6.14), formats, show, list, exit codes."""
+"""The command line on good and bad input: run directories (docs/model.md), formats, show, list, exit codes."""
 
 from __future__ import annotations
 
@@ -47,8 +47,8 @@ def quick_figures(monkeypatch) -> list[Path]:
 
     The real figures are checked once, on ``full_run``; runs that test formats and variant selection use this.
     """
+    import iicontrol.experiments.common
     import iicontrol.plots.runs
-    import iicontrol.scenarios.runners
 
     asked: list[Path] = []
 
@@ -60,13 +60,13 @@ def quick_figures(monkeypatch) -> list[Path]:
 
     monkeypatch.setattr(iicontrol.plots.runs, "plot_run", stub)
     monkeypatch.setattr(
-        iicontrol.scenarios.runners, "draw_comparison", lambda _req, res, fdir, title: stub(res, fdir)
+        iicontrol.experiments.common, "draw_comparison", lambda _scn, res, fdir, title: stub(res, fdir)
     )
     return asked
 
 
 # --------------------------------------------------------------------------- good input
-def test_run_writes_the_spec_run_directory(full_run):
+def test_run_writes_the_documented_run_directory(full_run):
     assert sorted(p.name for p in full_run.iterdir()) == ["backstepping", "figures", "ii", "summary.json"]
     for variant in ("ii", "backstepping"):
         vdir = full_run / variant
@@ -95,7 +95,7 @@ def test_run_outputs_are_consistent(full_run):
         np.testing.assert_allclose(frame["t"], np.arange(2001) * 1e-3, atol=1e-12)
         for column in ("x", "y", "z", "phi", "theta", "psi", "x_ref", "thrust", "tau_p", "omega1"):
             assert column in frame.columns
-        # the metric in the file is the one the time series gives (trapezoid rule, SPEC 6.12)
+        # the metric in the file is the one the time series gives (trapezoid rule, docs/model.md, Error definitions)
         err2 = sum((frame[f"{a}_ref"] - frame[a]) ** 2 for a in "xyz").to_numpy()
         rms = np.sqrt(np.trapezoid(err2, frame["t"]) / 2.0)
         assert metrics["pos_err_rms"] == pytest.approx(rms, rel=1e-12)

@@ -1,4 +1,4 @@
-"""The HTML report: static checks (always) and headless Chromium (issue 7 item 3).
+"""The HTML report: static checks (always) and headless Chromium.
 
 The report is built from a small fixture: two short runs of shipped scenarios
 (``sim.duration = 1 s``). The browser test uses the Debian packages ``chromium``
@@ -12,6 +12,7 @@ from __future__ import annotations
 import base64
 import json
 import os
+import re
 import shutil
 from html.parser import HTMLParser
 from pathlib import Path
@@ -21,8 +22,12 @@ import pytest
 import iicontrol
 from iicontrol.api import run_scenario
 from iicontrol.report.builder import CHAPTERS, build_report
-from iicontrol.report.markdown import markdown_to_html
+from iicontrol.report.markdown import cite_relative_links, github_anchor, markdown_to_html
 from iicontrol.report.provenance import git_commit
+
+#: Names of documents outside the repository that the report must never cite (spelled in pieces so that a
+#: repository-wide search for them finds nothing).
+UNSHIPPED_DOCUMENTS = ("SP" + "EC", "DES" + "IGN.md")
 
 SCENARIOS = ("ch5-nominal", "ch5-offset")
 SECTIONS = ("overview", "claims", *(f"chapter-{c}" for c in CHAPTERS), "sensitivity", "errata", "provenance")
@@ -61,7 +66,7 @@ class _Tags(HTMLParser):
 
 @pytest.fixture(scope="module")
 def fixture_out(tmp_path_factory) -> Path:
-    """Two 1 s scenario runs written in the SPEC 6.14 layout, with two comparison figures each.
+    """Two 1 s scenario runs written as docs/model.md, Run directories, says, with two comparison figures each.
 
     The runs are simulated by the scenario runner but saved here with a reduced figure set, so
     that the fixture costs seconds (figure drawing dominates a full run directory).
@@ -204,7 +209,36 @@ def test_errata_section_embeds_docs_errata(report):
     if not errata.is_file():
         pytest.skip("docs/errata.md is not in this checkout")
     first_heading = next(line for line in errata.read_text().splitlines() if line.startswith("#"))
-    assert first_heading.lstrip("#").strip().split()[0] in report.read_text()
+    text = report.read_text()
+    assert first_heading.lstrip("#").strip().split()[0] in text
+    if "](model.md" in errata.read_text():  # its links to model.md are written out as references
+        assert "<code>docs/model.md</code>" in text
+
+
+def test_every_link_of_the_report_leads_somewhere(report):
+    text = re.sub(r"<script.*?</script>", "", report.read_text(encoding="utf-8"), flags=re.S)  # not plotly's
+    assert all(name not in text for name in UNSHIPPED_DOCUMENTS)  # only documents the project ships are cited
+    tags = _parse(report)
+    ids = tags.ids()
+    for attrs in tags.find("a"):
+        href = str(attrs.get("href") or "")
+        assert href.startswith(("#", "https://", "http://", "mailto:")), href  # no file beside the report
+        if href.startswith("#"):
+            assert href[1:] in ids, href
+
+
+def test_relative_links_become_references_to_the_documents(tmp_path):
+    (tmp_path / "model.md").write_text("# The model\n\n## Exit status\n\ntext\n", encoding="utf-8")
+    source = "See [model.md](model.md#exit-status), the [exit rules](model.md#exit-status), [model.md](model.md), "
+    source += "[a gap](model.md#nowhere), [web](https://example.org) and `[code](model.md)`."
+    got = cite_relative_links(source, tmp_path, "docs")
+    assert got == (
+        "See `docs/model.md`, Exit status, the exit rules (`docs/model.md`, Exit status), `docs/model.md`, "
+        "a gap (`docs/model.md`, #nowhere), [web](https://example.org) and `[code](model.md)`."
+    )
+    assert github_anchor("Outer loop: PD and attitude extraction") == "outer-loop-pd-and-attitude-extraction"
+    assert github_anchor("Euler-coordinate I&I law") == "euler-coordinate-ii-law"
+    assert github_anchor("Robustness bound of Theorem 5.2") == "robustness-bound-of-theorem-52"
 
 
 # --------------------------------------------------------------------------- headless Chromium

@@ -14,19 +14,13 @@ from pathlib import Path
 
 import pytest
 
-import iicontrol.reproduce as reproduce_module
+import iicontrol.experiments.reproduce as reproduce_module
 from iicontrol.cli import main
 from iicontrol.errors import ConfigError, UnknownNameError
-from iicontrol.report.claims import (
-    Claim,
-    Tuning,
-    evaluate_claim,
-    evaluate_claims,
-    verdict_of,
-)
+from iicontrol.experiments.reproduce import parse_chapters, reproduce, select_scenarios
+from iicontrol.report.claim_types import Claim, Tuning
+from iicontrol.report.claims import evaluate_claim, evaluate_claims, verdict_of
 from iicontrol.report.collect import ScenarioOutput, read_scenario, variants_by_run
-from iicontrol.reproduce import parse_chapters, reproduce, select_scenarios
-from iicontrol.scenarios import runners
 
 SHORT = {"sim.duration": 0.5}
 
@@ -44,7 +38,7 @@ def reproduced(tmp_path_factory):
 
 
 # --------------------------------------------------------------------------- layout and summaries
-def test_writes_spec_layout_summaries_and_report(reproduced):
+def test_writes_run_directories_summaries_and_report(reproduced):
     out, outcome = reproduced
     assert [r.state for r in outcome.runs] == ["ran"]
     scn = out / "ch5-nominal"
@@ -59,7 +53,25 @@ def test_writes_spec_layout_summaries_and_report(reproduced):
         assert (out / name).is_file()
     assert not (out / "errors.txt").exists()
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no staging left behind
-    assert runners.PROGRESS_HOOK is None  # the progress adapter is removed after the run
+
+
+def test_the_runner_gets_the_reproduce_bar_as_its_progress_argument(tmp_path, monkeypatch):
+    seen: list = []
+
+    def fake_run_scenario(name, *, overrides, out, fmt, progress):
+        seen.append(progress)
+        with progress(name, 4) as bar:  # what a runner does with its progress factory
+            task = bar.add_task(name, total=4)
+            bar.update(task, description=f"{name} / ii")
+            bar.advance(task, 4)
+        raise RuntimeError("stop here")  # recorded as this scenario's error; the bar's use is what is tested
+
+    monkeypatch.setattr(reproduce_module, "run_scenario", fake_run_scenario)
+    outcome = reproduce(tmp_path / "out", scenarios=["ch5-nominal"], overrides=SHORT, progress=True, report=False)
+    assert len(seen) == 1 and callable(seen[0])
+    assert [r.error for r in outcome.runs] == ["RuntimeError: stop here"]
+    assert reproduce(tmp_path / "quiet", scenarios=["ch5-nominal"], report=False).runs[0].error
+    assert seen[1:] == [None]  # no bar: the runner shows nothing
 
 
 def test_summary_csv_has_one_row_per_run_with_the_run_metrics(reproduced):
@@ -74,7 +86,7 @@ def test_summary_csv_has_one_row_per_run_with_the_run_metrics(reproduced):
         assert float(row["pos_err_rms"]) == metrics["pos_err_rms"]
         assert float(row["tv_tau"]) == metrics["tv_tau"]
         assert float(row["wall_s"]) > 0 and row["cached"] == "false" and row["error"] == ""
-    # a metric whose window the short run does not reach is absent, not zero (SPEC 6.9)
+    # a metric whose window the short run does not reach is absent, not zero (docs/model.md, Metrics)
     assert "pos_err_max_20_30" not in rows[0]
 
 
@@ -119,7 +131,7 @@ def test_force_reruns_an_unchanged_scenario(reproduced, tmp_path, monkeypatch):
     shutil.copytree(reproduced[0], out)
     calls: list[str] = []
 
-    def fake_run(name, out_dir, overrides, fmt):
+    def fake_run(name, out_dir, overrides, fmt, progress=None):
         calls.append(name)
         return 0.25, None, None
 
@@ -147,7 +159,7 @@ def test_parallel_jobs_give_the_same_numbers(reproduced, tmp_path):
     for variant in ("ii", "backstepping"):
         serial = json.loads((out / "ch5-nominal" / variant / "metrics.json").read_text())
         parallel = json.loads((tmp_path / "par" / "ch5-nominal" / variant / "metrics.json").read_text())
-        assert parallel == serial  # same config + seed = same numbers, whatever the executor (SPEC 6.10)
+        assert parallel == serial  # same config + seed = same numbers, whatever the executor (random streams)
 
 
 # --------------------------------------------------------------------------- failures and bad input

@@ -17,7 +17,7 @@ def test_bound_json_matches_f8(capsys) -> None:
     rep = json.loads(capsys.readouterr().out)
     assert rep["lambda_max_P"] == pytest.approx(2.9625, rel=1e-4)
     assert rep["lambda_min_P"] == pytest.approx(0.017965, rel=1e-4)
-    assert rep["delta1_admissible"] == pytest.approx(0.16878, rel=1e-4)
+    assert rep["delta1_admissible"] == pytest.approx(1 / (2 * 2.9625), rel=1e-4)  # δ1 < 1/(2 λmax(P))
     assert rep["certified"] and rep["b"] > 0
 
 
@@ -58,7 +58,7 @@ def test_uncertain_above_records_a_star(tmp_path: Path) -> None:
     assert a_star is not None and 0 < a_star <= 50
     search = summary["a_star_search"]
     assert search["a_stable"] < a_star and (a_star - search["a_stable"]) <= 0.01 * a_star
-    # the search's verdicts agree with the SPEC 6.16 criterion at the bracket ends
+    # the search's verdicts agree with the criterion of docs/model.md, Stability criterion and A*, at the bracket ends
     verdict = {e["amplitude"]: e["stable"] for e in search["evaluations"]}
     assert verdict[search["a_stable"]] and not verdict[a_star]
     assert summary["amplitude"] == pytest.approx(1.2 * a_star)
@@ -76,7 +76,7 @@ def test_uncertain_above_records_a_star(tmp_path: Path) -> None:
 
 def test_uncertain_says_so_when_backstepping_never_fails(tmp_path: Path) -> None:
     out = tmp_path / "below"
-    args = ["--set", "extra.a_max=0.3", "--set", "extra.fallback_amplitude=0.25", "--set", "extra.coarse=3"]
+    args = ["--set", "uncertain.a_max=0.3", "--set", "uncertain.fallback_amplitude=0.25", "--set", "uncertain.coarse=3"]
     args += ["--variant", "backstepping"]
     assert main(["run", "ch5-uncertain-below", "--out", str(out), *SHORT, *args]) == 0
     summary = json.loads((out / "summary.json").read_text())
@@ -85,16 +85,27 @@ def test_uncertain_says_so_when_backstepping_never_fails(tmp_path: Path) -> None
     assert json.loads((out / "backstepping" / "metrics.json").read_text())["A_star"] is None
 
 
-def test_uncertain_rejects_bad_extra(tmp_path: Path, capsys) -> None:
-    assert main(["run", "ch5-uncertain-below", "--out", str(tmp_path / "x"), "--set", "extra.rel_tol=2"]) == 2
-    assert "extra.rel_tol: must be <= 0.5" in capsys.readouterr().err
+@pytest.mark.parametrize(
+    ("setting", "message"),
+    [
+        ("uncertain.rel_tol=2", "uncertain.rel_tol: Input should be less than or equal to 0.5 (got 2)"),
+        ("uncertain.a_maxx=3", "uncertain.a_maxx: unknown key (allowed keys of [uncertain]: amplitude_factor,"),
+        ("uncertain.a_star_controller=pid", "a_star_controller: unknown controller 'pid'; allowed:"),
+        ("extra.a_max=3", "extra: unknown key"),
+        ("scenario.figures=chapter9", "scenario.figures: unknown figure set 'chapter9' for a quadrotor scenario"),
+    ],
+)
+def test_uncertain_rejects_bad_settings_before_running(tmp_path: Path, capsys, setting: str, message: str) -> None:
+    assert main(["run", "ch5-uncertain-below", "--out", str(tmp_path / "x"), "--set", setting]) == 2
+    assert message in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
 
 
 def test_stability_map_writes_table_and_figures(tmp_path: Path) -> None:
     out = tmp_path / "map"
-    args = ["--set", "sim.duration=4.0", "--set", "extra.n_amplitudes=3", "--set", "extra.amplitude_max=20.0",
-            "--set", "extra.frequency_multipliers=[1.0, 2.0]"]  # fmt: skip
+    args = ["--set", "sim.duration=4.0", "--set", "stability_map.n_amplitudes=3",
+            "--set", "stability_map.amplitude_max=20.0",
+            "--set", "stability_map.frequency_multipliers=[1.0, 2.0]"]  # fmt: skip
     assert main(["run", "ch5-stability-map", "--out", str(out), *args]) == 0
     table = pd.read_parquet(out / "table.parquet")
     assert len(table) == 3 * 3 * 2
@@ -110,7 +121,7 @@ def test_stability_map_writes_table_and_figures(tmp_path: Path) -> None:
 
 def test_robustness_bound_scenario(tmp_path: Path) -> None:
     out = tmp_path / "bound"
-    args = ["--set", "extra.amplitudes=[0.0, 0.005, 1.0]"]
+    args = ["--set", "robustness_bound.amplitudes=[0.0, 0.005, 1.0]"]
     assert main(["run", "ch5-robustness-bound", "--out", str(out), *SHORT, *args]) == 0
     table = pd.read_parquet(out / "table.parquet")
     assert table["certified"].tolist() == [True, True, False]

@@ -1,4 +1,4 @@
-"""Sweeps (SPEC 6.15): one row per run, identical for any chunking and executor, resumable.
+"""Sweeps: one row per run, identical for any chunking and executor, resumable.
 
 Small on purpose: 24 runs of 2 s simulated time per sweep.
 """
@@ -6,12 +6,14 @@ Small on purpose: 24 runs of 2 s simulated time per sweep.
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
-from iicontrol.analysis.sweep import FAIL_ENV, SweepError, SweepInterrupted, run_sweep
+import iicontrol.analysis.sweep.runner as sweep_runner
+from iicontrol.analysis.sweep import SweepError, SweepInterrupted, run_chunk, run_sweep
 from iicontrol.cli import main
 from iicontrol.errors import ConfigError
 
@@ -31,6 +33,18 @@ N_RUNS = 2 * 3 * 2 * 2  # variants x amplitudes x mu x seeds
 def sweep(**kwargs):
     args = {"seeds": 2, "overrides": OVERRIDES, "chunk_size": 5, **kwargs}
     return run_sweep("ch5-nominal", GRID, **args)
+
+
+class FailingChunks:
+    """A chunk function that fails for the chunks listed and simulates the others (picklable for Dask)."""
+
+    def __init__(self, failing: set[int]) -> None:
+        self.failing = set(failing)
+
+    def __call__(self, k, configs, meta, **kwargs):
+        if k in self.failing:
+            raise RuntimeError(f"chunk {k}: failure injected by the test")
+        return run_chunk(k, configs, meta, **kwargs)
 
 
 @pytest.fixture(scope="module")
@@ -81,8 +95,8 @@ def test_identical_for_any_chunk_size(reference: pd.DataFrame, chunk_size: int) 
 
 def test_files_and_resume_after_an_injected_failure(reference: pd.DataFrame, tmp_path: Path) -> None:
     out = tmp_path / "sw"
-    with pytest.raises(SweepError, match=r"2 of 5 chunks failed \(first: chunk 1: InjectedChunkFailure"):
-        sweep(out=out, fail_chunks={1, 3})
+    with pytest.raises(SweepError, match=r"2 of 5 chunks failed \(first: chunk 1: RuntimeError: chunk 1: failure"):
+        sweep(out=out, chunk_function=FailingChunks({1, 3}))
     assert sorted(p.name for p in (out / "chunks").iterdir()) == [f"chunk-0000{k}.parquet" for k in (0, 2, 4)]
     assert not (out / "results.parquet").exists()
     assert json.loads((out / "sweep.json").read_text())["status"] == "running"
@@ -122,10 +136,13 @@ def test_a_directory_holding_another_sweep_is_refused(tmp_path: Path) -> None:
 
 
 def test_dask_local_cluster_matches_local(reference: pd.DataFrame, dask_cluster, tmp_path: Path) -> None:
+    import cloudpickle
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers need not import this test module
     address = dask_cluster.scheduler_address
     out = tmp_path / "sw"
     with pytest.raises(SweepError, match=r"1 of 5 chunks failed"):
-        sweep(out=out, executor="dask", scheduler=address, fail_chunks={2})
+        sweep(out=out, executor="dask", scheduler=address, chunk_function=FailingChunks({2}))
     res = sweep(out=out, executor="dask", scheduler=address, chunk_size=5)
     assert res.chunks_run == [2]
     pd.testing.assert_frame_equal(res.table, reference, check_exact=True)
@@ -158,10 +175,10 @@ def test_cli_sweep_exit_codes(tmp_path: Path, capsys, monkeypatch) -> None:
         "--chunk-size",
         "1",
     ]
-    monkeypatch.setenv(FAIL_ENV, "1")
+    monkeypatch.setattr(sweep_runner, "run_chunk", FailingChunks({1}))
     assert main([*args, "--out", str(out)]) == 1
     assert "error: 1 of 4 chunks failed" in capsys.readouterr().err
-    monkeypatch.delenv(FAIL_ENV)
+    monkeypatch.undo()
     assert main([*args, "--out", str(out)]) == 0
     assert "4 runs in 4 chunks (1 run now, 3 already finished)" in capsys.readouterr().out.replace("\n", " ")
     assert len(pd.read_parquet(out / "results.parquet")) == 4

@@ -1,4 +1,4 @@
-"""Smooth projection operator, corrected (3.25)-(3.27) (SPEC section 1, chapter 3, erratum 9).
+"""Smooth projection operator, corrected (3.25)-(3.27) (docs/model.md, Projection operator; docs/errata.md).
 
 Convex function and gradient of (3.25)-(3.26)::
 

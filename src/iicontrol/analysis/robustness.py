@@ -1,18 +1,19 @@
 """Theorem 5.2, corrected: ultimate bound of the I&I attitude error under uncertainty (thesis §5.3.1).
 
 With true parameters ``k̄_r = k_r + Δk_r`` and ``Ī_R = I_R + ΔI_R`` the rotational
-dynamics (5.45) (``I`` read as ``I_M``; ``d(t)`` an angular acceleration, SPEC §1)
-give, under the I&I law (5.18), the error system (5.50)-(5.51) as corrected in SPEC §1::
+dynamics (5.45) (``I`` read as ``I_M``; ``d(t)`` an angular acceleration, docs/errata.md)
+give, under the I&I law (5.18), the error system (5.50)-(5.51) as corrected (docs/model.md,
+Robustness bound of Theorem 5.2)::
 
     ė1 = e2
-    ė2 = −γ1 e1 − γ2 e2 + α e2 + (α ν2d + d(t)),        γ1 = γμ,  γ2 = γ + μ     (5.50, erratum 3)
+    ė2 = −γ1 e1 − γ2 e2 + α e2 + (α ν2d + d(t)),        γ1 = γμ,  γ2 = γ + μ     (5.50, docs/errata.md)
     α  = ΔI_RR + ΔK_RR,
-    ΔI_RR = [[0, −ΔI_R Ω/I_x, 0], [+ΔI_R Ω/I_y, 0, 0], [0, 0, 0]],  ΔK_RR = −Δk_r I_M⁻¹     (5.47, erratum 8)
+    ΔI_RR = [[0, −ΔI_R Ω/I_x, 0], [+ΔI_R Ω/I_y, 0, 0], [0, 0, 0]],  ΔK_RR = −Δk_r I_M⁻¹     (5.47, docs/errata.md)
 
 so that ``e = (e1, e2)`` obeys ``ė = E e + H(e) + β`` with ``E = [[0, I], [−γ1 I, −γ2 I]]``,
 ``H(e) = [0; α e2]`` and ``β = [0; α ν2d + d]`` (5.51, corrected). With ``V = eᵀPe``,
 ``PE + EᵀP = −Q`` (5.55), ``‖H(e)‖ ≤ δ1 ‖e‖`` (5.52) and ``‖α ν2d + d‖₂ ≤ δ2`` (5.53 with
-the 2-norm), the corrected conclusion (SPEC §1, (5.58) and Theorem 5.2) is::
+the 2-norm), the corrected conclusion ((5.58) and Theorem 5.2, docs/errata.md) is::
 
     λ_M = λmin(Q) − 2 λmax(P) δ1 > 0      ⇔  δ1 < λmin(Q) / (2 λmax(P))     (admissible δ1)
     κ   = 2 λmax(P) δ2 / (θ λ_M),          0 < θ < 1                          (5.57)
@@ -25,7 +26,7 @@ theorem also needs ``Ω`` bounded (α contains Ω), hence ``omega_max``.
 
 :func:`bound_report` evaluates all of it; :func:`simulated_error_bound` measures the
 matching quantities (``limsup ‖e‖``, the realised ``max ‖α(t)‖`` and
-``max ‖α ν2d + d‖``) from a simulated run of the Euler-coordinate I&I loop (SPEC 3.5A),
+``max ‖α ν2d + d‖``) from a simulated run of the Euler-coordinate I&I loop (docs/model.md, Euler-coordinate I&I law),
 whose errors are ``e1 = η2 − η2d`` and ``e2 = η̇2 − X2`` (equal to (5.50)'s to first
 order about hover, where ``J2 ≈ I``).
 """
@@ -47,7 +48,7 @@ from ..quadrotor.params import QuadrotorParams
 DEFAULT_OMEGA_MAX = 50.0
 #: Default bound on ‖ν2d‖, rad/s: the nominal helix runs peak at 0.94 rad/s (start-up transient).
 DEFAULT_NU2D_MAX = 1.0
-#: Default per-axis disturbance bound ζ, rad/s² (SPEC 6.7).
+#: Default per-axis disturbance bound ζ, rad/s² (docs/model.md, Uncertainty and disturbances).
 DEFAULT_DISTURBANCE_BOUND = 0.5
 
 
@@ -61,7 +62,7 @@ class BoundReport:
         gamma1: ``γ1 = γμ`` (corrected (5.50)), 1/s².
         gamma2: ``γ2 = γ + μ``, 1/s.
         Q: Per-axis weight ``Q`` (2, 2) of (5.55) (the 6 × 6 matrix is ``Q ⊗ I3``).
-        P: Per-axis solution ``P`` (2, 2) of ``PE + EᵀP = −Q`` (F8 of SPEC §4 for Q = I).
+        P: Per-axis solution ``P`` (2, 2) of ``PE + EᵀP = −Q`` (closed form for Q = I in :func:`lyapunov_matrix`).
         lambda_min_P: ``λmin(P)``.
         lambda_max_P: ``λmax(P)``.
         lambda_min_Q: ``λmin(Q)``.
@@ -169,7 +170,7 @@ def weight_matrix(Q: float | Sequence[Sequence[float]] | np.ndarray | None) -> n
 def lyapunov_matrix(mu: float, gamma: float, Q: np.ndarray | None = None) -> np.ndarray:
     """Per-axis ``P`` solving ``PE + EᵀP = −Q`` (5.55), by a direct linear solve.
 
-    For ``Q = I`` this equals the closed form F8 of SPEC §4:
+    For ``Q = I`` this equals the closed form:
     ``P = [[(γ1² + γ1 + γ2²)/(2γ1γ2), 1/(2γ1)], [1/(2γ1), (γ1 + 1)/(2γ1γ2)]]``.
     """
     E = error_matrix(mu, gamma)
@@ -243,7 +244,7 @@ def bound_report(
     disturbance_bound: float = DEFAULT_DISTURBANCE_BOUND,
     params: QuadrotorParams | None = None,
 ) -> BoundReport:
-    """Evaluate Theorem 5.2 (corrected, SPEC §1) for I&I gains and an uncertainty level.
+    """Evaluate Theorem 5.2 (corrected, docs/errata.md) for I&I gains and an uncertainty level.
 
     Args:
         mu: μ > 0 (per axis, the same on every axis), 1/s.

@@ -1,8 +1,8 @@
-"""Stability under time-varying uncertainty: the SPEC 6.16 criterion, ``A*`` by bisection, stability maps.
+"""Stability under time-varying uncertainty: the stability criterion, ``A*`` by bisection, stability maps.
 
-SPEC 6.16: a run is *stable* when it ends ``ok`` and its position error over the last
+docs/model.md (Stability criterion and A*): a run is *stable* when it ends ``ok`` and its position error over the last
 10 s stays below 0.5 m (``metrics["stable"]``, computed inside the compiled loop).
-The chapter 5 uncertainty (SPEC 6.7) is ``k_r(t) = k_r (1 + A sin(2 m t))`` and
+The chapter 5 uncertainty (docs/model.md, Uncertainty and disturbances) is ``k_r(t) = k_r (1 + A sin(2 m t))`` and
 ``I_R(t) = I_R (1 + A sin(3 m t))`` with relative amplitude ``A`` and frequency
 multiplier ``m`` (1 by default), plus the bounded disturbance ``d(t)``.
 
@@ -30,9 +30,10 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
-from ..quadrotor.config import QuadrotorConfig, apply_overrides, validate_quadrotor
+from ..overrides import apply_overrides
+from ..quadrotor.config import QuadrotorConfig, validate_quadrotor
 
-#: Parameters whose relative amplitude A is varied, with their default frequencies, rad/s (SPEC 6.7).
+#: Parameters whose relative amplitude A is varied, with their default frequencies, rad/s (thesis 5.4.2).
 DEFAULT_FREQUENCIES: dict[str, float] = {"k_r": 2.0, "I_R": 3.0}
 #: Metric columns kept in stability tables.
 MAP_METRICS = (
@@ -59,7 +60,7 @@ def uncertainty_overrides(
     """Dotted overrides setting relative amplitude ``A`` and frequency multiplier on ``parameters``.
 
     The base frequency of each parameter is its configured one (``[uncertainty.<p>]``),
-    or the SPEC 6.7 default (2 rad/s for ``k_r``, 3 rad/s for ``I_R``) when the
+    or the default (2 rad/s for ``k_r``, 3 rad/s for ``I_R``) when the
     configuration has no entry (a ``sine``, relative entry is then created).
     """
     out: dict[str, Any] = {}
@@ -86,7 +87,7 @@ def run_metrics(
     chunk_size: int = 256,
     on_chunk: Callable[[int], None] | None = None,
 ) -> list[dict[str, Any]]:
-    """SPEC 6.9 metrics of every configuration, run as batches without time series.
+    """Metrics of every configuration, run as batches without time series.
 
     Args:
         configs: Validated configurations (sharing their ``[sim]`` settings per chunk).
@@ -108,7 +109,7 @@ def run_metrics(
 
 @dataclass
 class AStarSearch:
-    """Outcome of the ``A*`` search (SPEC 6.16).
+    """Outcome of the ``A*`` search (docs/model.md, Stability criterion and A*).
 
     Attributes:
         controller: Controller searched (``backstepping`` for ``A*``).
@@ -158,13 +159,13 @@ def find_a_star(
     multiplier: float = 1.0,
     use_cache: bool = True,
 ) -> AStarSearch:
-    """Smallest relative amplitude at which ``controller`` is not stable (SPEC 6.16), to ``rel_tol``.
+    """Smallest relative amplitude at which ``controller`` is not stable, to ``rel_tol``.
 
     Args:
         cfg: Base configuration (its seed, disturbance and frequencies are used as given).
         controller: Inner-loop controller to test.
         a_min: Smallest amplitude of the coarse grid (> 0); ``A = 0`` is always tested too.
-        a_max: Largest amplitude tried (SPEC: 50).
+        a_max: Largest amplitude tried (default 50).
         rel_tol: Stop when ``(hi − lo) ≤ rel_tol · hi`` for the bracket ``[lo, hi]``.
         coarse: Number of log-spaced amplitudes in ``[a_min, a_max]`` of the first batch.
         per_round: Interior points per refinement batch (the bracket shrinks ``per_round + 1`` times).
@@ -177,12 +178,12 @@ def find_a_star(
 
     """
     if not (0 < a_min < a_max) or not math.isfinite(a_max):
-        raise ConfigError(f"extra.a_max: need 0 < a_min < a_max (got a_min={a_min}, a_max={a_max})")
+        raise ConfigError(f"a_max: need 0 < a_min < a_max (got a_min={a_min}, a_max={a_max})")
     if not (0 < rel_tol < 1):
-        raise ConfigError(f"extra.rel_tol: must be in (0, 1) (got {rel_tol})")
+        raise ConfigError(f"rel_tol: must be in (0, 1) (got {rel_tol})")
     if coarse < 2 or per_round < 1:
         raise ConfigError(
-            f"extra.coarse, extra.per_round: need coarse >= 2, per_round >= 1 (got {coarse}, {per_round})"
+            f"coarse, per_round: need coarse >= 2, per_round >= 1 (got {coarse}, {per_round})"
         )
     base = vary(cfg, {"inner.controller": controller, "sim.keep_timeseries": False})
     settings = dict(controller=controller, a_min=a_min, a_max=a_max, rel_tol=rel_tol, coarse=coarse,

@@ -1,7 +1,7 @@
-"""Drilling I&I adaptive controller, thesis (8.3)-(8.13) made implementable (SPEC 3.11).
+"""Drilling I&I adaptive controller, thesis (8.3)-(8.13) made implementable (docs/model.md, Drilling I&I adaptive law).
 
 The thesis's update laws (8.9) contain ``θ̂_j + β_j − z_j``, which is the true
-θ_j (SPEC erratum (8.9)), and its β's (8.10)-(8.11) are not functions of H alone
+θ_j (docs/errata.md, chapter 8), and its β's (8.10)-(8.11) are not functions of H alone
 (erratum (8.10)/(8.11)). The implementable law with an exact z-identity is::
 
     φ   = (H, H_b − V, H_d, G u_f),       H_b = H(s − b), H_d = H(s − d)
@@ -17,7 +17,7 @@ taken from the stored history (the derivative of its Hermite interpolant, which
 is exactly the derivative of the H_b the integrator uses). β4 uses the applied,
 lagged input u_f, which breaks the algebraic loop of (8.13) (erratum (8.13));
 the floor θ4,min keeps the law non-singular. The actuator displacement V(s) of
-(8.1) is a known input, so it enters the regressor φ2 (SPEC erratum (8.3)-(8.4)).
+(8.1) is a known input, so it enters the regressor φ2 (docs/errata.md, chapter 8).
 Saturation |u_c| ≤ F_pad,max (8.33) is applied before the lag, so u_f never
 leaves the bound.
 
@@ -63,7 +63,7 @@ def known_parameter_control(H, H_b, H_d, V, v, a0, a1, a2, bu, F_max):
 
 @njit(cache=True)
 def ii_adaptive(H, H_b, H_d, Psi_b, Psi_d, V, V_dot, xc, v, b, G, gamma, lam_u, th4_min, F_max, dxc, est):
-    """I&I adaptive law of SPEC 3.11: control, controller derivatives and estimates.
+    """I&I adaptive law (docs/model.md, Drilling I&I adaptive law): control, controller derivatives and estimates.
 
     Args:
         H: Lateral displacement H(s), m.

@@ -1,6 +1,6 @@
-"""Drilling L1 adaptive controller, thesis (8.20)-(8.28) with the SPEC 3.12 corrections.
+"""Drilling L1 adaptive controller, thesis (8.20)-(8.28), corrected (docs/model.md, Drilling L1 adaptive law).
 
-The input is normalised, ``ū = G F_pad`` (SPEC erratum (8.24): one Γ cannot
+The input is normalised, ``ū = G F_pad`` (docs/errata.md, chapter 8, (8.24): one Γ cannot
 serve ω ≈ 1e-6 N⁻¹ and θ ≈ 1), so that ω = θ4 ∈ [1, 17.8]. With x = H,
 A_m = −a_m, b0 = c0 = 1, P = 1/(2 a_m) (Q = 1) and k_g = a_m::
 
@@ -10,7 +10,7 @@ A_m = −a_m, b0 = c0 = 1, P = 1/(2 a_m) (Q = 1) and k_g = a_m::
     ū'  = −k (η̂ − k_g r),   η̂ = ω̂ ū + θ̂0 x + θ̂1 x(s−b) + θ̂2 x(s−d) + σ̂               (8.26)
     F_pad = sat(ū / G)                                                                   (8.33)
 
-``Pr`` is the smooth projection of the corrected (3.27) (SPEC erratum (3.27)):
+``Pr`` is the smooth projection of the corrected (3.27) (docs/errata.md, chapter 3):
 θ̂0, θ̂1, θ̂2 and σ̂ on balls of radius ``bounds[i]``, ω̂ on the interval
 [ω_l, ω_u]. The true values are ω = θ4, θ0 = A0 + a_m, θ1 = A1, θ2 = A2 and
 σ = (1 + C_f) V / b (the actuator-displacement term, unknown to this design).
@@ -30,7 +30,7 @@ from ..adaptive.projection import project_interval, project_scalar
 
 @njit(cache=True)
 def l1_adaptive(H, H_b, H_d, xc, kg_r, a_m, P, k, Gamma, bounds, om_lo, om_hi, eps, G, F_max, dxc):
-    """L1 law of SPEC 3.12: applied force and controller derivatives.
+    """L1 law (docs/model.md, Drilling L1 adaptive law): applied force and controller derivatives.
 
     Args:
         H: x = H(s), m.

@@ -1,26 +1,32 @@
-"""Validated configuration of a drilling scenario (TOML, SPEC 6.13; pydantic v2).
+"""Validated configuration of one drilling variant (TOML data; pydantic v2).
 
 Sections: ``[scenario]``, ``[sim]``, ``[plant]``, ``[initial]``,
 ``[reference]``, ``[inner]`` (a tagged union on ``controller``),
-``[uncertainty.K_anis]``, ``[uncertainty.WOB]`` and ``[variants.<name>]``
-(dotted-key overrides, applied by :func:`resolve_variant` or the registry).
+``[uncertainty.K_anis]`` and ``[uncertainty.WOB]``. A scenario file's
+``[variants.<name>]`` tables and ``--set`` overrides are applied before
+validation by the scenario registry (:mod:`iicontrol.scenarios.registry`, with
+:func:`iicontrol.overrides.apply_overrides`), the same loader as the quadrotor's.
 Units are SI; the independent variable is the drilled distance ``s`` in m, so
 ``sim.duration`` and the step ``sim.ds`` (alias ``sim.dt``) are in m. Unknown
-keys are errors; every error names the field and the allowed range.
+keys are errors; every error names the dotted field and the allowed range.
 
-Defaults are the binding ones of SPEC section 2 (drilling rows) and 6.6-6.8.
+Defaults: thesis §8.4 ((8.31)-(8.34)) where it gives numbers, otherwise the
+documented choices of docs/errata.md (chapter 8): the regularized C_f reading,
+the exact-tracking reference law, step 1e-3 m (b and d whole numbers of steps),
+zero history, the I&I and L1 gains below.
 """
 
 from __future__ import annotations
 
-import copy
 import math
+import re
 from collections.abc import Mapping
 from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..errors import ConfigError
+from ..overrides import format_validation_error
 from .model import CF_SINGULAR_THRESHOLD, DrillingParams, check_constant_point
 
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -32,16 +38,19 @@ class _Model(BaseModel):
 
 
 class ScenarioSection(_Model):
-    """``[scenario]``: identification."""
+    """``[scenario]``: identity and how the scenario is run (names checked by the scenario registry)."""
 
     name: str = "drilling"
     description: str = ""
     thesis: str = ""
     plant: Literal["drilling"] = "drilling"
+    runner: str = "variants"
+    figures: str = "drilling_comparison"
+    chapter: Annotated[int, Field(ge=4, le=8)] = 8
 
 
 class SimSection(_Model):
-    """``[sim]``: fixed-step integration over the drilled distance (SPEC 6.6)."""
+    """``[sim]``: fixed-step integration over the drilled distance (classical RK4 by default)."""
 
     duration: Annotated[float, Field(gt=0, le=1e5, allow_inf_nan=False)] = 200.0
     ds: Annotated[float, Field(gt=0, le=10.0, allow_inf_nan=False)] = 1e-3
@@ -75,7 +84,7 @@ _DEFAULTS = DrillingParams()  # one source of truth for the geometry defaults (8
 
 
 class PlantSection(_Model):
-    """``[plant]``: EFFSZM geometry (8.32), parameters and C_f reading (SPEC 3.10, 6.8)."""
+    """``[plant]``: EFFSZM geometry (8.32), parameters (8.31), C_f reading of (8.1) and the bound (8.33)."""
 
     a: Positive = _DEFAULTS.a
     b: Positive = _DEFAULTS.b
@@ -122,7 +131,7 @@ class PlantSection(_Model):
 
 
 class InitialSection(_Model):
-    """``[initial]``: H(0) and the constant history H on [−d, 0) (SPEC 6.6: both 0)."""
+    """``[initial]``: H(0) and the constant history H on [−d, 0) (default both 0: a consistent history)."""
 
     H: Finite = 0.0
     history: Finite = 0.0
@@ -153,7 +162,7 @@ class ReferenceSection(_Model):
 
 
 class IIInner(_Model):
-    """``[inner]`` for ``ii-adaptive`` (SPEC 3.11, section 2)."""
+    """``[inner]`` for ``ii-adaptive``: (8.12) made implementable (:mod:`iicontrol.drilling.adaptive_ii`)."""
 
     controller: Literal["ii-adaptive"]
     K: Positive = 1.0
@@ -165,7 +174,7 @@ class IIInner(_Model):
 
 
 class L1Inner(_Model):
-    """``[inner]`` for ``l1-adaptive`` (SPEC 3.12, section 2).
+    """``[inner]`` for ``l1-adaptive``: (8.23)-(8.28) with the normalised input (:mod:`iicontrol.drilling.adaptive_l1`).
 
     ``theta_hat0`` is (θ̂0, θ̂1, θ̂2, σ̂, ω̂) at s = 0; default the nominal values.
     ``reference_law`` defaults to the thesis's ``literal`` k_g r = a_m H_ref (8.26).
@@ -230,10 +239,11 @@ _GAUSS_DEFAULTS = {
 
 
 class ParameterProcess(_Model):
-    """``[uncertainty.<K_anis|WOB>]``: ``constant`` or ``gauss`` (SPEC section 2).
+    """``[uncertainty.<K_anis|WOB>]``: ``constant`` or ``gauss`` (the "gaussian" parameters of thesis §8.4).
 
     ``gauss``: clip(N(mean, sd²), lo, hi) resampled every ``hold`` m and low-pass
-    filtered with distance constant ``tau`` m; lo/hi default to the plant range.
+    filtered with distance constant ``tau`` m, starting at the first sample
+    (:mod:`iicontrol.drilling.signals`); lo/hi default to the plant range.
     """
 
     kind: Literal["constant", "gauss"] = "constant"
@@ -254,7 +264,7 @@ class UncertaintySection(_Model):
 
 
 class DrillingConfig(_Model):
-    """A complete drilling scenario (one variant, or a file with ``[variants]``)."""
+    """A complete drilling configuration (one variant, fully resolved)."""
 
     scenario: ScenarioSection = ScenarioSection()
     sim: SimSection = SimSection()
@@ -263,7 +273,14 @@ class DrillingConfig(_Model):
     reference: ReferenceSection = ReferenceSection()
     inner: Inner = Field(default_factory=lambda: IIInner(controller="ii-adaptive"))
     uncertainty: UncertaintySection = UncertaintySection()
-    variants: dict[str, dict[str, Any]] = Field(default_factory=dict)
+
+    @field_validator("inner", mode="before")
+    @classmethod
+    def _default_controller(cls, v: Any) -> Any:
+        # an [inner] table without ``controller`` holds gains of the default controller
+        if isinstance(v, Mapping) and "controller" not in v:
+            return {"controller": "ii-adaptive", **v}
+        return v
 
     @model_validator(mode="after")
     def _check(self) -> DrillingConfig:
@@ -312,72 +329,29 @@ class DrillingConfig(_Model):
         }
 
     def resolved(self) -> dict[str, Any]:
-        """Plain data of this config without ``variants`` (what a run directory's config.toml holds)."""
-        data = self.model_dump(mode="json")
-        data.pop("variants", None)
-        return data
+        """Plain data of this config (what a run directory's config.toml holds)."""
+        return self.model_dump(mode="json")
 
 
-def _format_errors(exc: ValidationError) -> str:
-    parts = []
-    for err in exc.errors():
-        loc = ".".join(str(p) for p in err["loc"] if not (isinstance(p, str) and p in _TAGS))
-        msg = err["msg"].removeprefix("Value error, ")
-        parts.append(f"{loc}: {msg}" if loc else msg)
-    return "; ".join(parts)
+INNER_CONTROLLERS = ("ii-adaptive", "l1-adaptive", "known-parameters", "open-loop")
+"""Values of ``inner.controller``, the tag of the ``[inner]`` union."""
 
-
-_TAGS = {"ii-adaptive", "l1-adaptive", "known-parameters", "open-loop"}
+_TAG_IN_PATH = re.compile(r"\binner\.(?:" + "|".join(re.escape(t) for t in INNER_CONTROLLERS) + r")(?=[.:])")
 
 
 def validate_config(data: Mapping[str, Any]) -> DrillingConfig:
-    """Validate plain data (a parsed TOML) into a :class:`DrillingConfig`.
+    """Validate plain data (a parsed TOML, variant and overrides applied) into a :class:`DrillingConfig`.
 
     Raises:
-        ConfigError: One line per problem, each naming the field and the allowed values.
+        ConfigError: One entry per problem, each naming the dotted field and the allowed values
+            (:func:`iicontrol.overrides.format_validation_error`; the union tag that pydantic puts in
+            the path of an ``[inner]`` error is left out, so the path is the one ``--set`` takes).
 
     """
     try:
         return DrillingConfig.model_validate(dict(data))
     except ValidationError as exc:
-        raise ConfigError(_format_errors(exc)) from None
-
-
-def set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
-    """Set ``data[a][b][c] = value`` for ``key = "a.b.c"`` (creating tables as needed)."""
-    parts = key.split(".")
-    node = data
-    for part in parts[:-1]:
-        nxt = node.setdefault(part, {})
-        if not isinstance(nxt, dict):
-            raise ConfigError(f"{key}: {part!r} is not a table")
-        node = nxt
-    node[parts[-1]] = value
-
-
-def resolve_variant(
-    raw: Mapping[str, Any], variant: str | None = None, overrides: Mapping[str, Any] | None = None
-) -> dict[str, Any]:
-    """Apply ``[variants.<variant>]`` and dotted ``overrides`` to a scenario's plain data.
-
-    Returns:
-        A new dict without ``variants``, ready for :func:`validate_config`.
-
-    Raises:
-        ConfigError: For an unknown variant.
-
-    """
-    data = copy.deepcopy(dict(raw))
-    variants = data.pop("variants", {}) or {}
-    if variant is not None:
-        if variant not in variants:
-            allowed = ", ".join(variants) or "(none)"
-            raise ConfigError(f"--variant: unknown variant {variant!r}; allowed: {allowed}")
-        for key, value in variants[variant].items():
-            set_dotted(data, key, value)
-    for key, value in (overrides or {}).items():
-        set_dotted(data, key, value)
-    return data
+        raise ConfigError(_TAG_IN_PATH.sub("inner", format_validation_error(exc))) from None
 
 
 def steps_of(cfg: DrillingConfig) -> int:

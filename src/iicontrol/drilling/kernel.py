@@ -1,17 +1,20 @@
-"""Compiled closed loop of the drilling case: one joint state, one integrator (DESIGN 2, 4).
+"""Compiled closed loop of the drilling case: one joint state, one integrator, compiled.
 
 Joint state ``x`` (size :data:`N_STATE`, unused entries stay 0)::
 
     x[0]      H, the plant (8.1)
-    x[1:6]    I&I:  θ̂1, θ̂2, θ̂3, θ̂4, u_f                      (SPEC 3.11)
-    x[1:8]    L1:   x̂, θ̂0, θ̂1, θ̂2, σ̂, ω̂, ū                    (SPEC 3.12)
+    x[1:6]    I&I:  θ̂1, θ̂2, θ̂3, θ̂4, u_f        (docs/model.md, Drilling I&I adaptive law)
+    x[1:8]    L1:   x̂, θ̂0, θ̂1, θ̂2, σ̂, ω̂, ū      (docs/model.md, Drilling L1 adaptive law)
 
 The right-hand side :func:`closed_loop_rhs` evaluates the reference, the
 time-varying parameters, the control law and every derivative at each RK stage
-(continuous control, SPEC 6.5); only H has a delay history (values and
-derivatives at the step points, Hermite lookups, :mod:`iicontrol.sim.history`).
-:func:`run_kernel` is the fixed-step loop with the SPEC 6.9 metrics accumulated
-at every step and the SPEC 6.8 divergence rules. There is one compiled
+(continuous control); only H has a delay history (values and derivatives at
+the step points, Hermite lookups, :mod:`iicontrol.sim.history`). The stage
+states and the update are the shared routines of :mod:`iicontrol.sim.rk`.
+:func:`run_kernel` is the fixed-step loop with the drilling metrics
+(docs/model.md, Drilling metrics) accumulated at every step and the divergence
+rules of docs/model.md, Exit status, reported as
+:class:`~iicontrol.sim.status.ExitStatus` codes. There is one compiled
 specialisation for all controllers, readings and references (integer codes).
 """
 
@@ -23,14 +26,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..sim.history import (
-    combine_stages,
-    delay_location,
-    history_lookup,
-    history_store,
-    history_store_left,
-    stage_state,
-)
+from ..sim.history import delay_location, history_lookup, history_store, history_store_left
+from ..sim.rk import combine, stage_state
+from ..sim.status import ExitStatus
 from .adaptive_ii import ii_adaptive, known_parameter_control, target_rate
 from .adaptive_l1 import l1_adaptive
 from .model import plant_coefficients, plant_rhs
@@ -50,9 +48,6 @@ COL_NAMES = ("s", "H", "H_ref", "Psi", "Psi_ref", "F_pad", "H_err", "H_b", "H_d"
 COL_TRUE, COL_EST, COL_XHAT = 12, 17, 22
 N_COLS = 23
 
-# divergence codes
-STATUS_OK, STATUS_NONFINITE, STATUS_TRACKING, STATUS_SINGULAR = 0, 1, 2, 3
-
 # metric slots returned by run_kernel
 M_STATUS, M_STEP, M_ERRWIN, M_NWIN, M_EFFORT, M_FMAX, M_TV, M_ERRMAX, M_ERRSQ, M_LAST = range(10)
 N_METRICS = 10
@@ -71,12 +66,12 @@ class KernelParams(NamedTuple):
     wk_nominal: float
     F_max: float
     cf_threshold: float
-    kan_w: np.ndarray
-    kan_y: np.ndarray
+    kan_centre: float
+    kan_knots: np.ndarray
     kan_hold: float
     kan_tau: float
-    wob_w: np.ndarray
-    wob_y: np.ndarray
+    wob_centre: float
+    wob_knots: np.ndarray
     wob_hold: float
     wob_tau: float
     V_offset: float
@@ -146,8 +141,8 @@ def closed_loop_rhs(s, x, H_b, H_d, Psi_b, Psi_d, p, dx, aux):
 
     """
     H = x[0]
-    K_anis = signal_eval(p.kan_w, p.kan_y, p.kan_hold, p.kan_tau, s)
-    WOB = signal_eval(p.wob_w, p.wob_y, p.wob_hold, p.wob_tau, s)
+    K_anis = signal_eval(p.kan_centre, p.kan_knots, p.kan_hold, p.kan_tau, s)
+    WOB = signal_eval(p.wob_centre, p.wob_knots, p.wob_hold, p.wob_tau, s)
     cf, a0, a1, a2, bu = plant_coefficients(p.cf_mode, K_anis, WOB, p.a, p.b, p.c, p.d, p.K_flex)
     r = (p.d - p.b) / (p.d - p.c)
     if p.cf_mode == 1:
@@ -253,9 +248,9 @@ def run_kernel(p, x0, hist, tau_steps, h, n_steps, save_every, ta, tb, tc, win_l
         ta: Butcher matrix.
         tb: Butcher weights.
         tc: Butcher nodes.
-        win_lo: Start of the H_err_max window (SPEC 6.9: 150 m).
+        win_lo: Start of the H_err_max window (default 150 m).
         win_hi: End of the window (200 m).
-        err_limit: Divergence bound on |H − H_ref| (SPEC 6.8: 1 m).
+        err_limit: Divergence bound on |H − H_ref| (default 1 m).
         breaks: Sorted grid indices with a possible derivative jump, int64, shape (n_breaks,).
 
     Returns:
@@ -270,6 +265,7 @@ def run_kernel(p, x0, hist, tau_steps, h, n_steps, save_every, ta, tb, tc, win_l
     x = x0.copy()
     k = np.zeros((n_stage, N_STATE))
     xs = np.empty(N_STATE)
+    acc = np.empty(N_STATE)
     aux = np.zeros(N_AUX)
     aux_left = np.zeros(N_AUX)
     dx_left = np.zeros(N_STATE)
@@ -282,7 +278,7 @@ def run_kernel(p, x0, hist, tau_steps, h, n_steps, save_every, ta, tb, tc, win_l
     F_prev = 0.0
     err_prev = 0.0
     den_prev = 0.0
-    status = STATUS_OK
+    status = ExitStatus.OK
     err_win = 0.0
     n_win = 0
     effort = 0.0
@@ -298,7 +294,7 @@ def run_kernel(p, x0, hist, tau_steps, h, n_steps, save_every, ta, tb, tc, win_l
                 for q in range(N_STATE):
                     xs[q] = x[q]
             else:
-                stage_state(x, k, ta, i, h, xs)
+                stage_state(x, k, ta, i, h, N_STATE, xs)
             jb, thb = delay_location(step, tc[i], tau_steps[0])
             H_b, Psi_b = history_lookup(hist, 0, jb, thb)
             jd, thd = delay_location(step, tc[i], tau_steps[1])
@@ -319,11 +315,11 @@ def run_kernel(p, x0, hist, tau_steps, h, n_steps, save_every, ta, tb, tc, win_l
                 for q in range(N_STATE):
                     finite = finite and math.isfinite(x[q]) and math.isfinite(k[0, q])
                 if abs(aux[AUX_CF]) > p.cf_threshold or (step > 0 and den * den_prev <= 0.0):
-                    status = STATUS_SINGULAR
+                    status = ExitStatus.SINGULAR
                 elif not finite:
-                    status = STATUS_NONFINITE
+                    status = ExitStatus.NON_FINITE
                 elif abs(err) > err_limit:
-                    status = STATUS_TRACKING
+                    status = ExitStatus.TRACKING
                 if finite:
                     if step > 0:
                         effort += 0.5 * h * (F * F + F_prev * F_prev)
@@ -338,14 +334,14 @@ def run_kernel(p, x0, hist, tau_steps, h, n_steps, save_every, ta, tb, tc, win_l
                 err_prev = err
                 den_prev = den
                 last = step
-                if step % save_every == 0 or step == n_steps or status != STATUS_OK:
+                if step % save_every == 0 or step == n_steps or status != ExitStatus.OK:
                     _record(out, row, s_n, x, k[0], aux, H_b, H_d)
                     row += 1
-                if status != STATUS_OK or step == n_steps:
+                if status != ExitStatus.OK or step == n_steps:
                     break
-        if status != STATUS_OK or step == n_steps:
+        if status != ExitStatus.OK or step == n_steps:
             break
-        combine_stages(x, k, tb, h)
+        combine(x, k, tb, h, N_STATE, acc)
         if i_break < breaks.shape[0] and breaks[i_break] == step + 1:
             # left-limit derivative at the next grid point, from this step's delayed segment
             jb, thb = delay_location(step, 1.0, tau_steps[0])
@@ -356,8 +352,8 @@ def run_kernel(p, x0, hist, tau_steps, h, n_steps, save_every, ta, tb, tc, win_l
             left = dx_left[0]
             has_left = True
             i_break += 1
-    metrics[M_STATUS] = status
-    if status != STATUS_OK:
+    metrics[M_STATUS] = status.value
+    if status != ExitStatus.OK:
         metrics[M_STEP] = last
     metrics[M_ERRWIN] = err_win
     metrics[M_NWIN] = n_win

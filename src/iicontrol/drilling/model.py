@@ -1,4 +1,4 @@
-"""EFFSZM directional-drilling plant, thesis (8.1)-(8.4) with the SPEC errata (SPEC 3.10).
+"""EFFSZM directional-drilling plant, thesis (8.1)-(8.4), corrected (docs/model.md, Drilling plant).
 
 The independent variable is the drilled distance ``s`` (m), called ``m`` in the
 thesis. The lateral borehole displacement H (m) obeys the retarded DDE::
@@ -8,13 +8,13 @@ thesis. The lateral borehole displacement H (m) obeys the retarded DDE::
     Ψ(s) = dH/ds                       (borehole propagation angle, rad)
 
 which is (8.1) with the actuator-displacement term ``(1 + C_f)/b · V`` kept
-(SPEC erratum (8.3)-(8.4): the thesis drops it, i.e. V ≡ 0). The history is
-H = 0 on [−d, 0] (SPEC 6.6).
+(docs/errata.md, chapter 8: the thesis drops it, i.e. V ≡ 0). The history is
+H = 0 on [−d, 0] (docs/model.md, Delays and history).
 
-``C_f`` (dimensionless) is printed in a dimensionally inconsistent way (SPEC
-erratum C_f in (8.1)); both readings are selectable:
+``C_f`` (dimensionless) is printed in a dimensionally inconsistent way
+(docs/model.md, Readings of the flex coefficient); both readings are selectable:
 
-* reading B, ``cf_formula = "regularized"`` (default, SPEC 6.8)::
+* reading B, ``cf_formula = "regularized"`` (default)::
 
       C_f = (c − b) / (K_anis − r K_flex/WOB) · d / (b (d − c)),   r = (d − b)/(d − c)
 
@@ -33,8 +33,8 @@ and once with non-strict ones (8.31), and its own cases use the end points
 (K_anis, WOB) = (1, 5e4) and (10, 8.9e4); the closed ranges of (8.31) are
 therefore used (erratum to (8.2)).
 
-Linear parameterisation used by the I&I design (8.3)-(8.4) and SPEC erratum
-(8.3)-(8.4)::
+Linear parameterisation used by the I&I design (8.3)-(8.4), with the θ's the thesis
+never defines (docs/errata.md, chapter 8)::
 
     θ1 = C_f (1/b − 1/d),  θ2 = −(1 + C_f)/b,  θ3 = C_f/d,
     θ4 = (WOB_n K_anis,n)/(WOB K_anis),  G = (b − a)/(b WOB_n K_anis,n)
@@ -55,7 +55,7 @@ CF_FORMULAS = ("regularized", "literal")
 """Readings of C_f by name; the index is the integer code used in the kernels."""
 
 CF_SINGULAR_THRESHOLD = 1e3
-"""Default |C_f| above which a parameter point counts as *at* the singularity of a C_f reading (SPEC 6.8).
+"""Default |C_f| above which a parameter point counts as *at* the singularity of a C_f reading.
 
 Over the box (8.31) the literal reading's |C_f| is 36 at most at the corners and
 exceeds 1e3 only within about 0.03 of K_anis = 1.7656; there the plant rate
@@ -192,7 +192,7 @@ def input_gain(params: DrillingParams | None = None) -> float:
 def ii_parameters(
     K_anis: float, WOB: float, cf_formula: str = "regularized", params: DrillingParams | None = None
 ) -> tuple[float, float, float, float]:
-    """Return the true (θ1, θ2, θ3, θ4) of the I&I parameterisation (8.3)-(8.4), SPEC erratum."""
+    """Return the true (θ1, θ2, θ3, θ4) of the I&I parameterisation (8.3)-(8.4) (docs/model.md, Drilling plant)."""
     p = params or DrillingParams()
     co = coefficients(K_anis, WOB, cf_formula, p)
     theta4 = p.WOB_nominal * p.K_anis_nominal / (WOB * K_anis)
@@ -206,7 +206,7 @@ def l1_parameters(
     cf_formula: str = "regularized",
     params: DrillingParams | None = None,
 ) -> tuple[float, float, float, float]:
-    """Return the true (θ0, θ1, θ2, ω) of the L1 form (8.20) with ū = G F_pad (SPEC 3.12).
+    """Return the true (θ0, θ1, θ2, ω) of the L1 form (8.20) with ū = G F_pad (docs/model.md, Drilling L1 adaptive law).
 
     ``θ0 = A0 + a_m``, ``θ1 = A1``, ``θ2 = A2``, ``ω = θ4``.
     """
@@ -231,7 +231,7 @@ def check_constant_point(
     where: str,
     threshold: float = CF_SINGULAR_THRESHOLD,
 ) -> None:
-    """Reject a constant parameter point at (or numerically at) a C_f singularity (SPEC 6.8).
+    """Reject a constant parameter point at (or numerically at) a C_f singularity.
 
     Raises:
         ConfigError: If |C_f| exceeds ``threshold`` or the denominator is 0.
@@ -255,7 +255,7 @@ def theta_box(
     cf_formula: str = "regularized",
     params: DrillingParams | None = None,
 ) -> dict:
-    """Ranges of the true L1 parameters (θ0, θ1, θ2, ω) over a parameter box (SPEC 6.8).
+    """Ranges of the true L1 parameters (θ0, θ1, θ2, ω) over a parameter box (docs/model.md, Drilling condition).
 
     C_f's denominator increases in K_anis and in WOB under both readings, so
     where it has no pole C_f is monotone in each variable, and θ0, θ1, θ2 are

@@ -1,17 +1,25 @@
-"""Parameter and reference signals of the drilling scenarios (SPEC section 2, 6.10).
+"""Parameter and reference signals of the drilling scenarios (thesis §8.4).
 
-Random parameters ("gaussian" in the thesis, §8.4) follow SPEC section 2: a
-held sample ``w_k = clip(N(mean, sd²), lo, hi)`` drawn every ``hold`` metres,
-passed through a first-order low-pass filter of distance constant ``tau``::
+Random parameters (the "gaussian" K_anis and WOB of thesis §8.4; docs/model.md,
+Drilling references and random parameters) are bounded Gaussian processes of the
+drilled distance ``s``: a held sample ``w_k = clip(N(mean, sd²), lo, hi)`` drawn
+every ``hold`` metres, passed through a first-order low-pass filter of distance
+constant ``tau`` that starts at the first sample::
 
     y' = (w_k − y)/tau  on [k·hold, (k+1)·hold),   y(0) = w_0
 
-The filter of a held input is solved exactly, ``y(s) = w_k + (y_k − w_k)
-exp(−(s − k·hold)/tau)`` with the knot values ``y_k`` precomputed, so nothing
-random is integrated and the signal is bounded in [lo, hi] with a bounded
-derivative (Assumption 8.1). Each random signal draws from its own generator
-seeded by (element seed, CRC-32 of the signal name) (SPEC 6.10), so a run's
-parameters depend only on its own seed and the signal's name.
+The filter of a held input is solved exactly between samples, so nothing random
+is integrated, and the signal stays in [lo, hi] (a convex combination of the
+samples) with a bounded derivative (Assumption 8.1).
+
+The samples come from the package's one counter-based random scheme
+(:mod:`iicontrol.sim.signals`; docs/model.md, Random streams): sample k of a
+signal is ``standard_normal(seed, key, 0, k)`` with ``key`` the CRC-32 of the
+stream name ``"uncertainty.<parameter>"``, so a run's parameters depend only on
+its own seed and the signal's name, never on batch size, order or threads. The
+knots hold the samples and the filter values at the knots as deviations from
+the start value ``y(0)``, the layout that
+:func:`iicontrol.sim.signals.gauss_value` evaluates (it is 0 at ``s = 0``).
 
 References: ``sine-ramp`` ``H_ref = A sin(ω s) + slope·s`` (thesis §8.4) and
 ``piecewise-psi``: a piecewise-constant Ψ_ref with ``H_ref = ∫Ψ_ref``.
@@ -20,40 +28,72 @@ References: ``sine-ramp`` ``H_ref = A sin(ω s) + slope·s`` (thesis §8.4) and
 from __future__ import annotations
 
 import math
-import zlib
 from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
+from ..sim.signals import gauss_value, signal_key, standard_normal
+
 
 class HeldSignal(NamedTuple):
-    """A held-and-filtered signal in compiled form.
+    """A parameter signal in compiled form: ``centre + gauss_value(s, knots, hold, tau)``.
 
     Attributes:
-        w: Held input values per knot, shape (n_knots,).
-        y0: Filter output at the knots, shape (n_knots,).
-        hold: Knot spacing (m); a very large value for a constant.
-        tau: Low-pass distance constant (m); 0 for no filter.
+        centre: Value at s = 0, which the knots are deviations from (the first sample ``w_0``;
+            the value of a constant).
+        knots: Per knot k, the held sample ``w_k`` and the filter value ``y_k`` at
+            ``s = k·hold``, both minus ``centre``, shape (n_knots, 2); all zero for a constant.
+        hold: Knot spacing, m (a very large value for a constant).
+        tau: Low-pass distance constant, m (0: no filter).
 
     """
 
-    w: np.ndarray
-    y0: np.ndarray
+    centre: float
+    knots: np.ndarray
     hold: float
     tau: float
 
 
-def stream(seed: int, name: str) -> np.random.Generator:
-    """Return the generator of signal ``name`` in batch element ``seed`` (SPEC 6.10)."""
-    return np.random.default_rng([int(seed), zlib.crc32(name.encode())])
+def stream_name(parameter: str) -> str:
+    """Name of the random stream of a drilling parameter (``"K_anis"`` -> ``"uncertainty.K_anis"``)."""
+    return f"uncertainty.{parameter}"
 
 
 def constant_signal(value: float) -> HeldSignal:
     """Return a constant signal."""
-    v = np.array([float(value)])
-    return HeldSignal(v, v.copy(), 1e300, 0.0)
+    return HeldSignal(float(value), np.zeros((1, 2)), 1e300, 0.0)
+
+
+@njit(cache=True)
+def clipped_gauss_knots(seed, key, mean, sd, lo, hi, hold, tau, out):
+    """Fill ``out[k] = (w_k − w_0, y_k − w_0)`` for the process of the module docstring; return ``w_0``.
+
+    Args:
+        seed: Element seed (non-negative integer).
+        key: Stream key, :func:`iicontrol.sim.signals.signal_key` of the stream name.
+        mean: Mean of the normal distribution.
+        sd: Standard deviation, ≥ 0.
+        lo: Lower clip.
+        hi: Upper clip.
+        hold: Resampling distance, m.
+        tau: Low-pass distance constant, m (0: no filter).
+        out: Output, shape (n_knots, 2).
+
+    Returns:
+        The first sample ``w_0`` (the value at s = 0).
+
+    """
+    decay = math.exp(-hold / tau) if tau > 0.0 else 0.0
+    w0 = min(hi, max(lo, mean + sd * standard_normal(seed, key, 0, 0)))
+    y = 0.0
+    for k in range(out.shape[0]):
+        w = min(hi, max(lo, mean + sd * standard_normal(seed, key, 0, k))) - w0
+        out[k, 0] = w
+        out[k, 1] = y
+        y = w + (y - w) * decay
+    return w0
 
 
 def gauss_signal(
@@ -72,7 +112,7 @@ def gauss_signal(
 
     Args:
         seed: Element seed.
-        name: Signal name (e.g. ``"K_anis"``), hashed into the stream.
+        name: Parameter name (e.g. ``"K_anis"``); its stream is :func:`stream_name`.
         mean: Mean of the normal distribution.
         sd: Standard deviation, ≥ 0.
         lo: Lower clip.
@@ -81,34 +121,36 @@ def gauss_signal(
         tau: Low-pass distance constant, m (0: no filter).
         length: Distance to cover, m.
 
+    Returns:
+        The signal; beyond ``length`` it keeps its last sample.
+
     """
-    n = int(math.floor(length / hold)) + 2
-    w = np.clip(stream(seed, name).normal(mean, sd, n), lo, hi)
-    y0 = np.empty(n)
-    y0[0] = w[0]
-    decay = math.exp(-hold / tau) if tau > 0 else 0.0
-    for k in range(n - 1):
-        y0[k + 1] = w[k] + (y0[k] - w[k]) * decay
-    return HeldSignal(w, y0, float(hold), float(tau))
+    knots = np.empty((int(math.floor(length / hold)) + 2, 2))
+    w0 = clipped_gauss_knots(
+        int(seed), signal_key(stream_name(name)), float(mean), float(sd), float(lo), float(hi),
+        float(hold), float(tau), knots,
+    )
+    return HeldSignal(float(w0), knots, float(hold), float(tau))
 
 
 @njit(cache=True)
-def signal_eval(w, y0, hold, tau, s):
-    """Value of a :class:`HeldSignal` at distance ``s`` (exact first-order filter of a held input)."""
-    k = int(s / hold)
-    if k < 0:
-        k = 0
-    if k > w.shape[0] - 1:
-        k = w.shape[0] - 1
-    if tau > 0.0:
-        return w[k] + (y0[k] - w[k]) * math.exp(-(s - k * hold) / tau)
-    return w[k]
+def signal_eval(centre, knots, hold, tau, s):
+    """Value of a :class:`HeldSignal` at distance ``s`` ≥ 0 (exact first-order filter of a held input)."""
+    return centre + gauss_value(s, knots, hold, tau)
+
+
+@njit(cache=True)
+def _signal_values(centre, knots, hold, tau, s, out):
+    for i in range(s.shape[0]):
+        out[i] = signal_eval(centre, knots, hold, tau, s[i])
 
 
 def evaluate(signal: HeldSignal, s) -> np.ndarray:
-    """Vectorised evaluation of a signal at distances ``s`` (Python convenience)."""
-    s = np.atleast_1d(np.asarray(s, dtype=np.float64))
-    return np.array([signal_eval(signal.w, signal.y0, signal.hold, signal.tau, float(v)) for v in s])
+    """Values of a signal at distances ``s`` ≥ 0 (m), shape (n,) (Python convenience)."""
+    s = np.ascontiguousarray(np.atleast_1d(np.asarray(s, dtype=np.float64)))
+    out = np.empty(s.shape[0])
+    _signal_values(signal.centre, signal.knots, signal.hold, signal.tau, s, out)
+    return out
 
 
 class PiecewisePsi(NamedTuple):

@@ -4,24 +4,27 @@ Columns (SI; ``s`` is the drilled distance in m):
 
 * ``s, H, H_ref, Psi, Psi_ref, F_pad, H_err`` (H_err = H − H_ref), ``H_b, H_d``
   (H(s − b), H(s − d)), true ``K_anis, WOB, C_f``;
-* ``ii-adaptive``: estimates ``theta1_hat … theta4_hat`` = θ̂ + β (the
-  estimate of θ, SPEC 3.11) and true ``theta1 … theta4`` of (8.3)-(8.4);
+* ``ii-adaptive``: estimates ``theta1_hat … theta4_hat`` = θ̂ + β (the estimate
+  of θ, docs/model.md, Drilling I&I adaptive law) and true ``theta1 … theta4``
+  of (8.3)-(8.4);
 * ``l1-adaptive``: ``theta0_hat, theta1_hat, theta2_hat, sigma_hat, omega_hat,
-  x_hat`` and true ``theta0, theta1, theta2, sigma, omega`` of (8.20) (SPEC 3.12).
+  x_hat`` and true ``theta0, theta1, theta2, sigma, omega`` of (8.20)
+  (docs/model.md, Drilling L1 adaptive law).
 
-Metrics (SPEC 6.9): ``status``, ``diverged_at`` (m), ``diverged_reason``,
-``H_err_max_150_200`` (max |H − H_ref| over s ∈ [150, 200] m; absent when the
-run does not reach the window), ``effort_F_pad`` (∫F_pad² ds, trapezoid over
-every step, N² m), ``F_pad_max`` (N), ``l1_condition`` (L1 runs, (8.29) as SPEC
-6.8 binds it), ``estimates_final`` / ``true_final``; also ``H_err_max``,
-``H_err_rms``, ``tv_F_pad`` (Σ|ΔF_pad|, smoothness) and ``s_end``. All are
-accumulated at every step inside the kernel, independent of ``save_every``.
+Metrics (docs/model.md, Drilling metrics): ``status``, ``diverged_at`` (m),
+``diverged_reason``, ``H_err_max_150_200`` (max |H − H_ref| over
+s ∈ [150, 200] m; absent when the run does not reach the window),
+``effort_F_pad`` (∫F_pad² ds, trapezoid over every step, N² m), ``F_pad_max``
+(N), ``l1_condition`` (L1 runs, (8.29), docs/model.md, Drilling condition),
+``estimates_final`` / ``true_final``; also ``H_err_max``, ``H_err_rms``,
+``tv_F_pad`` (Σ|ΔF_pad|, smoothness) and ``s_end``. All are accumulated at
+every step inside the kernel, independent of ``save_every``.
 
-Divergence (SPEC 6.8): a non-finite state, |H − H_ref| > ``sim.divergence_error``
-(1 m), or a C_f singularity met by a time-varying parameter (|C_f| >
+Divergence (:class:`~iicontrol.sim.status.ExitStatus`, docs/model.md, Exit
+status): a C_f singularity met by a time-varying parameter (|C_f| >
 ``plant.cf_singular_threshold`` = 1e3, or a sign change of C_f's denominator
-between two steps); the data up to that step
-are kept.
+between two steps), a non-finite state, or |H − H_ref| > ``sim.divergence_error``
+(1 m); the data up to that step are kept.
 """
 
 from __future__ import annotations
@@ -31,8 +34,10 @@ from typing import Any
 
 import numpy as np
 
-from ..sim.history import delay_steps, make_history, rk_tableau
+from ..sim.history import delay_steps, make_history
 from ..sim.result import Result
+from ..sim.status import ExitStatus
+from ..sim.tableau import get_tableau
 from . import kernel as kn
 from .adaptive_ii import REFERENCE_LAWS
 from .config import DrillingConfig, IIInner, KnownInner, L1Inner, OpenLoopInner, steps_of
@@ -41,12 +46,6 @@ from .signals import constant_signal, gauss_signal, piecewise_psi
 
 II_ESTIMATES = ("theta1", "theta2", "theta3", "theta4")
 L1_ESTIMATES = ("theta0", "theta1", "theta2", "sigma", "omega")
-_REASONS = {
-    kn.STATUS_NONFINITE: "non-finite state",
-    kn.STATUS_TRACKING: "|H - H_ref| > {limit:g} m",
-    kn.STATUS_SINGULAR: "C_f singularity of the {cf!r} reading: K_anis reached {ks} (|C_f| > {thr:g} "
-    "or the sign of its denominator changed)",
-}
 
 
 def _signal(cfg: DrillingConfig, name: str, length: float):
@@ -110,8 +109,8 @@ def build_kernel_inputs(cfg: DrillingConfig) -> tuple[kn.KernelParams, np.ndarra
         cf_mode=CF_FORMULAS.index(pl.cf_formula), a=pl.a, b=pl.b, c=pl.c, d=pl.d, K_flex=pl.K_flex, G=G,
         wk_nominal=pl.WOB_nominal * pl.K_anis_nominal, F_max=pl.F_pad_max,
         cf_threshold=pl.cf_singular_threshold,
-        kan_w=kan.w, kan_y=kan.y0, kan_hold=kan.hold, kan_tau=kan.tau,
-        wob_w=wob.w, wob_y=wob.y0, wob_hold=wob.hold, wob_tau=wob.tau,
+        kan_centre=kan.centre, kan_knots=kan.knots, kan_hold=kan.hold, kan_tau=kan.tau,
+        wob_centre=wob.centre, wob_knots=wob.knots, wob_hold=wob.hold, wob_tau=wob.tau,
         V_offset=pl.V_offset, V_amplitude=pl.V_amplitude, V_frequency=pl.V_frequency,
         ref_kind=0 if ref.kind == "sine-ramp" else 1, ref_amplitude=ref.amplitude,
         ref_frequency=ref.frequency, ref_slope=ref.slope, ref_offset=ref.offset,
@@ -141,8 +140,11 @@ def derivative_breaks(cfg: DrillingConfig, tau_steps: np.ndarray) -> np.ndarray:
 
 
 def l1_condition_of(cfg: DrillingConfig) -> dict[str, Any]:
-    """Condition (8.29) for an L1 config, SPEC 6.8 (box = plant ranges, ω range of the true θ4)."""
-    from ..adaptive.l1_norm import drilling_l1_condition
+    """Condition (8.29) for an L1 config (docs/model.md, Drilling condition).
+
+    The box is the plant's parameter ranges and ``[ω_l, ω_u]`` the range of the true θ4 over it.
+    """
+    from .l1_condition import drilling_l1_condition
 
     inner = cfg.inner
     if not isinstance(inner, L1Inner):
@@ -173,12 +175,12 @@ def simulate_drilling(config: DrillingConfig, name: str = "run") -> Result:
     h = cfg.sim.ds
     tau = delay_steps([pl.b, pl.d], h, names=["plant.b", "plant.d"])
     hist = make_history(1, h, pl.d, cfg.initial.history)
-    ta, tb, tc = rk_tableau(cfg.sim.integrator)
+    tab = get_tableau(cfg.sim.integrator)
     p, x0 = build_kernel_inputs(cfg)
     n_steps = steps_of(cfg)
     lo, hi = cfg.sim.metrics_window
     out, m, xf = kn.run_kernel(
-        p, x0, hist, tau, float(h), int(n_steps), int(cfg.sim.save_every), ta, tb, tc,
+        p, x0, hist, tau, float(h), int(n_steps), int(cfg.sim.save_every), tab.a, tab.b, tab.c,
         float(lo), float(hi), float(cfg.sim.divergence_error), derivative_breaks(cfg, tau),
     )
     columns = {nm: out[:, i].copy() for i, nm in enumerate(kn.COL_NAMES)}
@@ -194,16 +196,16 @@ def simulate_drilling(config: DrillingConfig, name: str = "run") -> Result:
         columns["x_hat"] = out[:, kn.COL_XHAT].copy()
     for i, nm in enumerate(est_names):
         columns[nm] = out[:, kn.COL_TRUE + i].copy()
-    status = int(m[kn.M_STATUS])
-    metrics: dict[str, Any] = {"status": "ok" if status == kn.STATUS_OK else "diverged"}
-    if status == kn.STATUS_OK:
+    status = ExitStatus(int(m[kn.M_STATUS]))
+    metrics: dict[str, Any] = {"status": "ok" if status == ExitStatus.OK else "diverged"}
+    if status == ExitStatus.OK:
         metrics["diverged_at"] = None
         metrics["diverged_reason"] = None
     else:
         metrics["diverged_at"] = float(m[kn.M_STEP] * h)
         wob_end = float(columns["WOB"][-1]) if columns["WOB"].size else pl.WOB
         ks = singular_K_anis(pl.cf_formula, wob_end, pl.params())  # type: ignore[arg-type]
-        metrics["diverged_reason"] = _REASONS[status].format(
+        metrics["diverged_reason"] = status.describe(
             limit=cfg.sim.divergence_error, cf=pl.cf_formula, ks=f"{ks:.5g}", thr=pl.cf_singular_threshold
         )
     s_end = float(m[kn.M_LAST] * h)

@@ -1,7 +1,7 @@
 """Interfaces that users of this field expect: python-control systems and a Gymnasium environment.
 
-* :mod:`iicontrol.interop.control`: the plant of SPEC 3.1 (12-state Euler form) and the full
-  compiled closed loop as :class:`control.NonlinearIOSystem` objects, for ``control.linearize``,
+* :mod:`iicontrol.interop.control`: the plant (docs/model.md, Quadrotor plant; 12-state Euler
+  form) and the full compiled closed loop as :class:`control.NonlinearIOSystem` objects, for ``control.linearize``,
   ``control.input_output_response`` and interconnection with python-control systems.
 * :mod:`iicontrol.interop.gym_env`: ``gymnasium.make("iicontrol/QuadrotorTrack-v0")``, a
   tracking task on the same plant (torque or attitude commands).

@@ -1,8 +1,8 @@
-"""python-control systems of the quadrotor plant and of the compiled closed loop (SPEC 3.1, 3.13).
+"""python-control systems of the quadrotor plant and of the compiled closed loop (docs/model.md).
 
-:func:`plant_system` is the open-loop plant of thesis chapter 4 in the 12-state Euler form of
-SPEC 3.1, with the corrected J2 of (4.5) (SPEC erratum 1) and the mixer (4.15) with the yaw
-lever ``d_y = c_d/k`` (SPEC erratum 2)::
+:func:`plant_system` is the open-loop plant of thesis chapter 4 (docs/model.md, Quadrotor plant)
+in its 12-state Euler form, with the corrected J2 of (4.5) and the mixer (4.15) with the yaw
+lever ``d_y = c_d/k`` (docs/errata.md)::
 
     states   x y z vx vy vz phi theta psi p q r                 (m, m/s, rad, rad/s)
     inputs   thrust tau_p tau_q tau_r   (N, N·m; default)  or  f1 f2 f3 f4 (N; ``inputs="rotor_forces"``)
@@ -12,8 +12,11 @@ lever ``d_y = c_d/k`` (SPEC erratum 2)::
     η̇2 = J2(η2) ν2,   ν̇2 = I_M⁻¹(−ν2 × I_M ν2 − I_R (ν2 × e3) Ω − k_r ν2 + τ)   (4.5), (4.14)
 
 Thrust and torques are turned into rotor forces by the inverse of (4.15), forces below zero are
-clipped (SPEC 6.1), and the plant applies what the rotors produce, exactly as the compiled
-engine does; the right-hand side is :func:`iicontrol.quadrotor.model.plant_derivative`. At
+clipped (docs/model.md, Rotor mixer), and the plant applies what the rotors produce, exactly as
+the compiled engine does: the right-hand side is the engine's own
+:func:`~iicontrol.quadrotor.model.plant_rates` (through its numpy wrapper
+:func:`~iicontrol.quadrotor.model.plant_derivative`), the inverse mixer
+:func:`~iicontrol.quadrotor.actuation.rotor_command`. At
 hover (``u_T = m g``, ``τ = 0``) the net rotor speed is ``Ω = 0``, so the linearisation has six
 integrators (position, Euler angles), the translational drag poles ``−k_t/m`` and the
 rotational drag poles ``−k_r/I_x``, ``−k_r/I_y``, ``−k_r/I_z``.
@@ -23,7 +26,8 @@ rotational drag poles ``−k_r/I_x``, ``−k_r/I_y``, ``−k_r/I_z``.
 outer loop, tracking differentiator, inner loop, observer; joint state of
 :mod:`iicontrol.quadrotor.layout`) as a system without inputs, so that an adaptive solver
 (``control.input_output_response``) can integrate exactly the closed loop that the engine
-integrates with fixed-step RK4 (``sim.control = "continuous"``, SPEC 6.5).
+integrates with fixed-step RK4 (``sim.control = "continuous"``, docs/model.md, Sampled and
+continuous control).
 
 python-control is imported when a system is built, not when this module is imported.
 
@@ -44,9 +48,11 @@ from typing import Any
 
 import numpy as np
 
-from ..quadrotor import layout as L
 from ..errors import ConfigError
-from ..quadrotor.model import mixer_inverse, plant_derivative
+from ..quadrotor import layout as L
+from ..quadrotor.actuation import rotor_command
+from ..quadrotor.closed_loop import LoopInputs
+from ..quadrotor.model import plant_derivative
 from ..quadrotor.params import PLANT_PARAM_NAMES, QuadrotorParams
 
 __all__ = [
@@ -61,10 +67,9 @@ __all__ = [
     "hover_equilibrium",
     "joint_state_names",
     "plant_system",
-    "uncertainty_knots",
 ]
 
-#: States of the 12-state Euler form of SPEC 3.1 (the column names of the engine's output).
+#: States of the 12-state Euler form of the plant (the column names of the engine's output).
 PLANT_STATES: tuple[str, ...] = ("x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r")
 #: Inputs of :func:`plant_system` with ``inputs="thrust"``: u_T (N) and τ (N·m).
 THRUST_INPUTS: tuple[str, ...] = ("thrust", "tau_p", "tau_q", "tau_r")
@@ -87,8 +92,7 @@ def _as_params(params: QuadrotorParams | Mapping[str, float] | None) -> Quadroto
     unknown = set(params) - set(PLANT_PARAM_NAMES)
     if unknown:
         raise ConfigError(
-            f"params: unknown plant parameter(s) {', '.join(sorted(unknown))}; "
-            f"allowed: {', '.join(PLANT_PARAM_NAMES)}"
+            f"params: unknown plant parameter(s) {', '.join(sorted(unknown))}; allowed: {', '.join(PLANT_PARAM_NAMES)}"
         )
     return QuadrotorParams(**{k: float(v) for k, v in params.items()}).validated()
 
@@ -110,7 +114,7 @@ def hover_equilibrium(
     """Hover equilibrium ``(x*, u*)`` of :func:`plant_system`: ``f(x*, u*) = 0``.
 
     Args:
-        params: Plant parameters (default Table 4.1 + k, SPEC 6.1).
+        params: Plant parameters (default Table 4.1 + k, docs/model.md, Pinned defaults).
         inputs: ``"thrust"`` (``u* = (m g, 0, 0, 0)``) or ``"rotor_forces"`` (``u* = m g/4`` each).
         position: Hover position, m, shape (3,).
         yaw: Hover yaw ψ, rad (any yaw is an equilibrium).
@@ -136,19 +140,19 @@ def plant_system(
     omega_sign: str = "thesis",
     name: str = "quadrotor",
 ):
-    """Return the quadrotor plant of SPEC 3.1 as a :class:`control.NonlinearIOSystem`.
+    """Return the quadrotor plant (docs/model.md, Quadrotor plant) as a :class:`control.NonlinearIOSystem`.
 
     The system's ``params`` are the plant parameters by their :data:`PLANT_PARAM_NAMES`
     (defaults from ``params``); pass ``params={"k_r": 0.2}`` to ``control.linearize`` or
     ``control.input_output_response`` to change them for one call.
 
     Args:
-        params: Plant parameters (default Table 4.1 + k, SPEC 6.1).
+        params: Plant parameters (default Table 4.1 + k, docs/model.md, Pinned defaults).
         inputs: ``"thrust"``: ``(u_T, τ_p, τ_q, τ_r)`` in N and N·m, mixed to rotor forces by the
             inverse of (4.15); ``"rotor_forces"``: ``(f1, f2, f3, f4)`` in N. Forces below zero
-            are clipped (SPEC 6.1).
+            are clipped.
         omega_sign: Sign convention of the net rotor speed Ω in the gyroscopic term (4.14):
-            ``"thesis"`` (default) or ``"physical"`` (SPEC section 1, chapter 4).
+            ``"thesis"`` (default) or ``"physical"`` (docs/model.md, Rotor speeds and the sign of Omega).
         name: System name.
 
     Returns:
@@ -167,10 +171,7 @@ def plant_system(
 
     def updfcn(t, x, u, prm):
         pr = QuadrotorParams(*(float(prm[n]) for n in PLANT_PARAM_NAMES))
-        if mixed:
-            forces = mixer_inverse(u[1], u[2], u[3], u[0], pr.l, pr.d_y)
-        else:
-            forces = u
+        forces = rotor_command(pr.to_array(), float(u[0]), (float(u[1]), float(u[2]), float(u[3]))) if mixed else u
         return plant_derivative(x, forces, pr, sign)
 
     def outfcn(t, x, u, prm):
@@ -186,45 +187,37 @@ def plant_system(
 def joint_state_names(attitude: str = "euler") -> tuple[str, ...]:
     """Names of the joint closed-loop state of :mod:`iicontrol.quadrotor.layout` (``STATE_SIZE`` entries).
 
-    Plant block (13): position, velocity, attitude (``phi theta psi att_pad`` for the Euler
-    model, ``qw qx qy qz`` for the quaternion model), body rates; tracking differentiator
-    ``X1_*``, ``X2_*`` (5.31); controller states ``ctrl0..11``; observer states ``obs0..5``.
+    The state names the blocks declare, in layout order: plant (position, velocity, attitude,
+    body rates; the attitude slots named ``phi theta psi att_pad`` for the Euler model,
+    ``qw qx qy qz`` for the quaternion model), tracking differentiator ``X1_*``, ``X2_*`` (5.31),
+    controller slots ``ctrl0..``, observer slots ``obs0..``.
     """
     att = ("phi", "theta", "psi", "att_pad") if attitude == "euler" else ("qw", "qx", "qy", "qz")
-    names = ("x", "y", "z", "vx", "vy", "vz") + att + ("p", "q", "r")
-    axes = ("phi", "theta", "psi")
-    names += tuple(f"X1_{a}" for a in axes) + tuple(f"X2_{a}" for a in axes)
-    names += tuple(f"ctrl{i}" for i in range(L.CTRL_SIZE)) + tuple(f"obs{i}" for i in range(L.OBS_SIZE))
-    return names
+    rename = dict(zip(("att0", "att1", "att2", "att3"), att, strict=True))
+    return tuple(rename.get(q.name, q.name) for b in L.BLOCKS for q in b.states)
 
 
 @dataclass(frozen=True)
 class CompiledLoop:
-    """The compiled closed loop's inputs for one configuration (see ``closed_loop_rhs``).
+    """The compiled closed loop of one configuration (see ``closed_loop_rhs``).
 
     Attributes:
         x0: Initial joint state with differentiator, controller and observer states set as the
-            engine sets them (SPEC 6.11), shape (STATE_SIZE,).
-        prm: Parameter vector, shape (PARAM_SIZE,).
-        opt: Integer options, shape (OPT_SIZE,).
-        knots: Gaussian-process knots of the uncertain parameters, shape (N_PLANT, n, 2).
-        table: Tabulated-reference table (unused: the config's reference is built in), shape (1, 10).
-        half_dt: Half of ``sim.dt``, s.
+            engine sets them (docs/model.md, Initial states), shape (STATE_SIZE,).
+        inputs: :class:`~iicontrol.quadrotor.closed_loop.LoopInputs`: parameters, options,
+            Gaussian-process knots, reference table (unused: the config's reference is built in)
+            and half step.
 
     """
 
     x0: np.ndarray
-    prm: np.ndarray
-    opt: np.ndarray
-    knots: np.ndarray
-    table: np.ndarray
-    half_dt: float
+    inputs: LoopInputs
 
 
 def as_config(cfg):
     """Return a validated :class:`~iicontrol.quadrotor.config.QuadrotorConfig` from a config or a mapping.
 
-    ``None`` gives the SPEC defaults; a mapping is validated like a TOML file (SPEC 6.13).
+    ``None`` gives the defaults; a mapping is validated like a scenario file (docs/model.md, Scenario files).
 
     Raises:
         ConfigError: For an invalid mapping or an object of another type.
@@ -241,27 +234,6 @@ def as_config(cfg):
     raise ConfigError(f"config: expected a QuadrotorConfig or a mapping, got {type(cfg).__name__}")
 
 
-def uncertainty_knots(prm: np.ndarray, opt: np.ndarray) -> np.ndarray:
-    """Knots of every ``kind = "gauss"`` uncertain parameter over ``sim.duration`` (as the kernel)."""
-    from ..quadrotor.simulate import UNCERTAINTY_KEYS
-    from ..sim.signals import gauss_knots
-
-    duration = prm[L.P_duration]
-    kinds = [int(opt[L.OPT_UNC_KIND + j]) for j in range(L.N_PLANT)]
-    nk = 2
-    for j, kind in enumerate(kinds):
-        if kind == 2:
-            nk = max(nk, int(duration / prm[L.P_unc_interval + j]) + 3)
-    knots = np.zeros((L.N_PLANT, nk, 2))
-    for j, kind in enumerate(kinds):
-        if kind == 2:
-            gauss_knots(
-                int(opt[L.OPT_SEED]), UNCERTAINTY_KEYS[j], prm[L.P_unc_amplitude + j],
-                prm[L.P_unc_interval + j], prm[L.P_unc_tau + j], knots[j],
-            )  # fmt: skip
-    return knots
-
-
 def compile_closed_loop(cfg) -> CompiledLoop:
     """Build the compiled inputs and the initial joint state of one configuration.
 
@@ -272,6 +244,7 @@ def compile_closed_loop(cfg) -> CompiledLoop:
         ConfigError: If ``sim.control`` is ``"sampled"`` (a held control is not a vector field).
 
     """
+    from ..quadrotor.closed_loop import make_inputs, make_work
     from ..quadrotor.kernel import initialise
     from ..quadrotor.simulate import build_element
 
@@ -281,13 +254,10 @@ def compile_closed_loop(cfg) -> CompiledLoop:
             "a sampled control law is not a vector field"
         )
     x0, prm, opt = build_element(cfg)
-    knots = uncertainty_knots(prm, opt)
-    table = np.zeros((1, 10))
-    half_dt = 0.5 * cfg.sim.dt
+    inputs = make_inputs(prm, opt, 0.5 * cfg.sim.dt)
     x = x0.copy()
-    scratch = (np.zeros(L.N_PLANT), np.zeros(L.STATE_SIZE), np.zeros(L.LOG_SIZE))
-    initialise(x, prm, opt, knots, table, half_dt, *scratch)
-    return CompiledLoop(x, prm, opt, knots, table, half_dt)
+    initialise(x, inputs, make_work(), np.zeros(L.STATE_SIZE), np.zeros(L.LOG_SIZE))
+    return CompiledLoop(x, inputs)
 
 
 def closed_loop_system(
@@ -298,19 +268,19 @@ def closed_loop_system(
 ):
     """Return the closed loop of a configuration as a :class:`control.NonlinearIOSystem` without inputs.
 
-    The update function is the compiled ``closed_loop_rhs`` (SPEC 3.13) with the control law
-    evaluated at every solver stage (``sim.control = "continuous"``, SPEC 6.5), so
+    The update function is the compiled ``closed_loop_rhs`` (docs/model.md, Closed-loop wiring)
+    with the control law evaluated at every solver stage (``sim.control = "continuous"``), so
     ``control.input_output_response`` integrates the same vector field the engine integrates with
     fixed-step RK4. Held signals (sensor samples, the held disturbance of (5.45)) are piecewise
     constant in time; with them, give the solver ``max_step`` no larger than the hold interval.
     Gaussian parameter processes are defined over ``[0, sim.duration]``.
 
     The initial state the engine uses (differentiator, controller and observer states of
-    SPEC 6.11) is the system's attribute ``x0`` (also ``sys.compiled.x0``).
+    docs/model.md, Initial states) is the system's attribute ``x0`` (also ``sys.compiled.x0``).
 
     Args:
         cfg: Validated :class:`~iicontrol.quadrotor.config.QuadrotorConfig`, or a plain mapping
-            validated like a scenario file (default: the SPEC defaults).
+            validated like a scenario file (default: the defaults).
         outputs: Engine column names to output (any of :data:`iicontrol.quadrotor.layout.COLUMNS`).
         name: System name.
 
@@ -324,32 +294,30 @@ def closed_loop_system(
     """
     import control
 
-    from ..quadrotor.closed_loop import closed_loop_rhs
+    from ..quadrotor.closed_loop import closed_loop_rhs, make_work
 
     cfg = as_config(cfg)
-    unknown = [o for o in outputs if o not in L.C]
+    unknown = [o for o in outputs if o not in L.COLUMNS]
     if unknown or not outputs:
         raise ConfigError(
-            f"outputs: unknown column(s) {', '.join(unknown) or '(none given)'}; "
-            f"allowed: {', '.join(L.COLUMNS)}"
+            f"outputs: unknown column(s) {', '.join(unknown) or '(none given)'}; allowed: {', '.join(L.COLUMNS)}"
         )
     loop = compile_closed_loop(cfg)
-    idx = np.array([L.C[o] for o in outputs], dtype=np.int64)
-    prm, opt, knots, table, half_dt = loop.prm, loop.opt, loop.knots, loop.table, loop.half_dt
-    hold = np.zeros(5)  # hold[4] = 0: the control is never held
-    ptrue = np.zeros(L.N_PLANT)
+    idx = np.array([L.COLUMNS.index(o) for o in outputs], dtype=np.int64)
+    inp = loop.inputs
+    work = make_work()  # work.hold[4] = 0: the control is never held
     log = np.zeros(L.LOG_SIZE)
 
     def updfcn(t, x, u, params):
         dx = np.empty(L.STATE_SIZE)
         xs = np.ascontiguousarray(x, dtype=np.float64)
-        closed_loop_rhs(float(t), float(t), xs, prm, opt, knots, table, half_dt, hold, ptrue, dx, log, False)
+        closed_loop_rhs(float(t), float(t), xs, inp, work, dx, log, False)
         return dx
 
     def outfcn(t, x, u, params):
         dx = np.empty(L.STATE_SIZE)
         xs = np.ascontiguousarray(x, dtype=np.float64)
-        closed_loop_rhs(float(t), float(t), xs, prm, opt, knots, table, half_dt, hold, ptrue, dx, log, True)
+        closed_loop_rhs(float(t), float(t), xs, inp, work, dx, log, True)
         return log[idx].copy()
 
     sys = control.NonlinearIOSystem(

@@ -1,23 +1,30 @@
 """Gymnasium environment ``iicontrol/QuadrotorTrack-v0``: track a scenario's reference with the quadrotor.
 
-The plant is the 12-state Euler form of SPEC 3.1 (thesis (4.10), (4.14), corrected J2 of (4.5),
-mixer (4.15) with ``d_y = c_d/k``), with the true, possibly time-varying parameters of the
-config's ``[uncertainty.<param>]`` tables and the disturbance d(t) of ``[disturbance]`` (5.45).
-Each :meth:`~QuadrotorTrackEnv.step` holds the action for ``frame_skip`` steps of ``sim.dt``
-of the config's Runge-Kutta scheme (RK4 by default), compiled with numba.
+The plant is the engine's (docs/model.md, Quadrotor plant: (4.10), (4.14), corrected J2 of (4.5),
+mixer (4.15) with ``d_y = c_d/k``) in its Euler form, with the true, possibly time-varying
+parameters of the config's ``[uncertainty.<param>]`` tables and the disturbance d(t) of
+``[disturbance]`` (5.45). The agent's action replaces the outer loop (and, in torque mode, the
+inner loop too); every other stage is the compiled engine's own: the signals of
+:mod:`~iicontrol.quadrotor.uncertainty`, the tracking differentiator (5.31), the ``ii`` inner loop,
+the Ω fixed point, inverse mixer and rotor clipping of :mod:`~iicontrol.quadrotor.actuation`, the
+plant right-hand side :func:`~iicontrol.quadrotor.model.plant_rates`, the Runge-Kutta stages of
+:mod:`iicontrol.sim.rk` and the exit rules of :mod:`~iicontrol.quadrotor.limits`. Each
+:meth:`~QuadrotorTrackEnv.step` holds the action for ``frame_skip`` steps of ``sim.dt`` of the
+config's Runge-Kutta scheme (RK4 by default), compiled with numba.
 
 Actions (``Box(-1, 1, (4,))``; zero is hover; :meth:`~QuadrotorTrackEnv.command_from_action`
 gives the physical command):
 
 * ``mode="torque"``: ``(u_T, τ_p, τ_q, τ_r)`` with ``u_T = m g (1 + a0)`` in N and
   ``τ_i = max_torque_i · a_i`` in N·m, mixed to rotor forces by the inverse of (4.15) and
-  clipped at zero (SPEC 6.1).
+  clipped at zero (docs/model.md, Rotor mixer).
 * ``mode="attitude"`` (default): ``(φd, θd, ψ̇d, u_T)`` with ``φd = max_tilt·a0``,
   ``θd = max_tilt·a1`` (rad), ``ψ̇d = max_yaw_rate·a2`` (rad/s; with ``yaw="angle"``:
   ``ψd = π·a2`` rad) and ``u_T = m g (1 + a3)``. The attitude command is tracked by the built-in
-  ``ii`` inner loop of SPEC 3.5A (gains ``inner.mu``, ``inner.gamma``) behind the tracking
-  differentiator (5.31) (``inner.Lambda``), with Ω from the controller's own command (SPEC 6.2);
-  the controller uses the nominal parameters (``inner.nominal``) and the true state.
+  ``ii`` inner loop (docs/model.md, Euler-coordinate I&I law; gains ``inner.mu``, ``inner.gamma``)
+  behind the tracking differentiator (5.31) (``inner.Lambda``), with Ω from the controller's own
+  command (docs/model.md, Net rotor speed inside the controllers); the controller uses the
+  nominal parameters (``inner.nominal``) and the true state.
 
 Observation (``Box``, shape (12,), float64): ``η1 − η1d`` (m), ``η̇1 − η̇1d`` (m/s),
 ``(φ, θ, ψ)`` (rad; φ and ψ wrapped to [−π, π)), ``(p, q, r)`` (rad/s), plus Gaussian sensor
@@ -26,11 +33,12 @@ environment's ``np_random``). ``info["state"]`` holds the noise-free 12-state.
 
 Reward: ``−‖η1 − η1d‖₂ − control_cost·‖a‖²`` after the step.
 
-Termination (SPEC 6.3, limits from ``[limits]``): non-finite state, ``|θ| ≥ limits.theta_deg``,
-position error ``> limits.position_error``, a commanded rotor force ``> limits.rotor_force``,
-or an observation outside its box (velocity error ``> max_velocity_error``, body rate
-``> max_body_rate``); ``info["status"]`` is then ``"diverged"`` with ``info["diverged_reason"]``.
-Truncation after ``duration`` seconds (default ``sim.duration``).
+Termination (docs/model.md, Exit status; limits from ``[limits]``): non-finite state,
+``|θ| ≥ limits.theta_deg``, position error ``> limits.position_error``, a commanded rotor force
+``> limits.rotor_force``, or an observation outside its box (velocity error
+``> max_velocity_error``, body rate ``> max_body_rate``:
+:attr:`~iicontrol.sim.status.ExitStatus.STATE_BOUND`); ``info["status"]`` is then ``"diverged"``
+with ``info["diverged_reason"]``. Truncation after ``duration`` seconds (default ``sim.duration``).
 
 Reset: ``initial.*`` of the config plus uniform offsets in ``±initial_position_range`` (m) and
 ``±initial_attitude_range`` (rad) drawn from ``np_random``, so ``reset(seed=s)`` is reproducible;
@@ -58,201 +66,176 @@ try:
 except ImportError as exc:  # pragma: no cover - exercised only without the optional dependency
     raise ImportError("iicontrol.interop.gym_env needs Gymnasium: pip install 'iicontrol[gym]'") from exc
 
-from ..quadrotor import layout as L
 from ..errors import ConfigError
-from ..quadrotor.attitude_ii import ii_torque
-from ..quadrotor.closed_loop import disturbance, reference_at, true_parameters
-from ..quadrotor.differentiator import differentiator_acceleration
-from ..quadrotor.model import (
-    I_CD,
-    I_G,
-    I_IR,
-    I_IX,
-    I_IY,
-    I_IZ,
-    I_K,
-    I_KR,
-    I_KT,
-    I_L,
-    I_M,
-    euler_rates,
-    mixer,
-    mixer_inverse,
-    net_rotor_speed,
-    rotational_drift,
-    thrust_axis,
-    translational_acceleration,
-)
+from ..quadrotor.actuation import apply_command, omega_fixed_point, rotor_command
+from ..quadrotor.closed_loop import LoopInputs, LoopWork, element_knots
+from ..quadrotor.controllers import ii
+from ..quadrotor.controllers.registry import controller_row
+from ..quadrotor.differentiator import DIFFERENTIATOR, differentiator_acceleration
+from ..quadrotor.layout import O, P
+from ..quadrotor.limits import LL, exit_status
+from ..quadrotor.model import LP as PLANT_P
+from ..quadrotor.model import PLANT, X, euler_trig, plant_rates, thrust_axis_trig
+from ..quadrotor.params import N_PLANT
+from ..quadrotor.references import reference_at
+from ..quadrotor.uncertainty import disturbance, true_parameters
+from ..sim.blocks import index
+from ..sim.rk import combine, stage_state
+from ..sim.status import ExitStatus
 from . import ENV_ID
-from .control import as_config, uncertainty_knots
+from .control import as_config
 
 __all__ = ["ENV_ID", "QuadrotorTrackEnv", "register_envs"]
 
 MODE_TORQUE, MODE_ATTITUDE = 0, 1
 _MODES = {"torque": MODE_TORQUE, "attitude": MODE_ATTITUDE}
 _YAW = {"rate": True, "angle": False}
-#: Joint state of the environment: plant (12), differentiator X1, X2 (6), yaw command ψd (1).
-N_STATE = 19
-#: Divergence reasons (codes 1-4 as :data:`iicontrol.quadrotor.layout.STATUS_REASONS`, SPEC 6.3).
-REASONS = {
-    0: None,
-    1: L.STATUS_REASONS[1],
-    2: L.STATUS_REASONS[2],
-    3: L.STATUS_REASONS[3],
-    4: L.STATUS_REASONS[4],
-    6: "state bound exceeded (velocity error or body rate outside the observation box)",
-}
-_NOM = L.P_plant_nom
+#: Joint state of the environment: the plant block (Euler model), the differentiator X1, X2 (5.31), ψd.
+E = index("EnvState", (("plant", PLANT.n_states), ("td", DIFFERENTIATOR.n_states), ("psi_d", 1)))
+N_STATE = E.psi_d + 1
+#: Plant-block indices of the 12-state form ``x y z vx vy vz φ θ ψ p q r`` (observation and ``info["state"]``).
+PLANT12 = np.array([X.x, X.y, X.z, X.vx, X.vy, X.vz, X.att0, X.att1, X.att2, X.p, X.q, X.r]) + E.plant
+#: The attitude mode's inner loop cancels the gyroscopic torque (its registry row).
+_II_GYRO = 1.0 if controller_row("ii").gyroscopic else 0.0
 
 
 # --------------------------------------------------------------------------- compiled step
-@njit(cache=True)
-def plant_rhs(x, f1, f2, f3, f4, ptrue, sign, d, dx):
-    """12-state Euler form of SPEC 3.1 driven by applied (clipped) rotor forces; writes ``dx[0:12]``.
+@njit(cache=True, error_model="numpy", _nrt=False)
+def env_rates(t, t_held, s, cmd, mode, yaw_rate, inp, work, ds, forces):
+    """Joint derivative of the environment state at one Runge-Kutta stage; writes ``ds`` (N_STATE,).
+
+    Torque mode applies ``cmd = (u_T, τ)``. Attitude mode runs the ``ii`` inner loop for
+    ``η2d = (cmd0, cmd1, ψd)`` behind the tracking differentiator (5.31), with the gyroscopic
+    term and Ω from the engine's fixed point, and applies ``u_T = cmd3``. The commanded rotor
+    forces (before clipping) are written to ``forces`` (4,).
 
     Args:
-        x: State ``(x, y, z, vx, vy, vz, φ, θ, ψ, p, q, r)``, shape (>= 12,).
-        f1: Applied force of rotor 1, N (>= 0).
-        f2: Applied force of rotor 2, N (>= 0).
-        f3: Applied force of rotor 3, N (>= 0).
-        f4: Applied force of rotor 4, N (>= 0).
-        ptrue: True plant parameters in ``PLANT_PARAM_NAMES`` order, shape (N_PLANT,).
-        sign: Ω sign convention, +1 thesis, −1 physical.
-        d: Angular-acceleration disturbance of (5.45), rad/s², 3-tuple.
-        dx: Output, shape (>= 12,).
+        t: Stage time, s.
+        t_held: Left-limit time within the step for held signals, s.
+        s: Environment state, shape (N_STATE,) (offsets :data:`E`).
+        cmd: Physical command of the action, shape (4,).
+        mode: ``MODE_TORQUE`` or ``MODE_ATTITUDE``.
+        yaw_rate: Attitude mode: ``cmd2`` is ψ̇d (else ψd).
+        inp: :class:`~iicontrol.quadrotor.closed_loop.LoopInputs` of the episode.
+        work: :class:`~iicontrol.quadrotor.closed_loop.LoopWork` (hold never active).
+        ds: Output derivative, shape (N_STATE,).
+        forces: Output commanded rotor forces, N, shape (4,).
 
     """
-    tp, tq, tr, thrust = mixer(f1, f2, f3, f4, ptrue[I_L], ptrue[I_CD] / ptrue[I_K])
-    omega = net_rotor_speed(f1, f2, f3, f4, ptrue[I_K], sign)
-    ax, ay, az = thrust_axis(x[6], x[7], x[8])
-    m, g, k_t = ptrue[I_M], ptrue[I_G], ptrue[I_KT]
-    acc = translational_acceleration(x[3], x[4], x[5], ax, ay, az, thrust, m, g, k_t)
-    rates = euler_rates(x[6], x[7], x[9], x[10], x[11])
-    fx, fy, fz = rotational_drift(
-        x[9], x[10], x[11], omega, ptrue[I_IX], ptrue[I_IY], ptrue[I_IZ], ptrue[I_IR], ptrue[I_KR]
-    )
-    for a in range(3):
-        dx[a] = x[3 + a]
-        dx[3 + a] = acc[a]
-        dx[6 + a] = rates[a]
-    dx[9] = fx + tp / ptrue[I_IX] + d[0]
-    dx[10] = fy + tq / ptrue[I_IY] + d[1]
-    dx[11] = fz + tr / ptrue[I_IZ] + d[2]
-
-
-@njit(cache=True)
-def env_stage(t, t_held, s, cmd, mode, yaw_rate, prm, opt, knots, ptrue, ds, forces):
-    """Joint derivative of the environment state at one Runge-Kutta stage.
-
-    Torque mode applies ``cmd = (u_T, τ)``. Attitude mode computes τ with the ``ii`` law of
-    SPEC 3.5A (:func:`~iicontrol.quadrotor.attitude_ii.ii_torque`) for ``η2d = (cmd0, cmd1, ψd)``
-    behind the tracking differentiator (5.31), adds the gyroscopic term ``I_R (ν2 × e3) Ω`` with Ω
-    found by the fixed-point iteration of SPEC 6.2 (as ``closed_loop_rhs`` does), and applies
-    ``u_T = cmd3``. The commanded rotor forces are written to ``forces``.
-    """
-    true_parameters(t, prm, opt, knots, ptrue)
-    l_n = prm[_NOM + I_L]
-    dy_n = prm[_NOM + I_CD] / prm[_NOM + I_K]
-    sign = prm[L.P_omega_sign]
+    prm, opt = inp.prm, inp.opt
+    nom = prm[P.nominal :]
+    sign = prm[P.plant + PLANT_P.omega_sign]
+    true_parameters(t, prm[P.plant :], prm[P.uncertainty :], opt[O.uncertainty_kind :], inp.knots, work.ptrue)
+    d = disturbance(t_held, prm[P.disturbance :], opt[O.disturbance], opt[O.seed])
+    xp = s[E.plant :]
+    eta = (xp[X.att0], xp[X.att1], xp[X.att2])
+    trig = euler_trig(eta[0], eta[1], eta[2])
     if mode == MODE_TORQUE:
         thrust = cmd[0]
         tau = (cmd[1], cmd[2], cmd[3])
-        for i in range(12, N_STATE):
+        f_cmd = rotor_command(nom, thrust, tau)
+        for i in range(E.td, N_STATE):
             ds[i] = 0.0
     else:
-        eta = (s[6], s[7], s[8])
-        nu = (s[9], s[10], s[11])
-        psi_d = s[18] if yaw_rate else cmd[2]
-        eta_d = (cmd[0], cmd[1], psi_d)
-        X1 = (s[12], s[13], s[14])
-        X2 = (s[15], s[16], s[17])
-        X2dot = differentiator_acceleration(prm, X1, X2, eta_d)
-        tau0, _z = ii_torque(prm, eta, nu, eta_d, X2, X2dot)
+        nu = (xp[X.p], xp[X.q], xp[X.r])
+        eta_d = (cmd[0], cmd[1], s[E.psi_d] if yaw_rate else cmd[2])
+        X1 = (s[E.td], s[E.td + 1], s[E.td + 2])
+        X2 = (s[E.td + 3], s[E.td + 4], s[E.td + 5])
+        X2dot = differentiator_acceleration(prm[P.differentiator :], X1, X2, eta_d)
+        tau0, _z = ii.torque_trig(prm[P.controller :], nom, trig, eta, nu, eta_d, X2, X2dot)
         thrust = cmd[3]
-        ir_n = prm[_NOM + I_IR]
-        gq = ir_n * nu[1]
-        gp = -ir_n * nu[0]
-        omega_c = 0.0
-        tol = prm[L.P_omega_tolerance]
-        for _ in range(int(prm[L.P_omega_iterations])):
-            fc = mixer_inverse(tau0[0] + gq * omega_c, tau0[1] + gp * omega_c, tau0[2], thrust, l_n, dy_n)
-            omega_new = net_rotor_speed(fc[0], fc[1], fc[2], fc[3], prm[_NOM + I_K], sign)
-            done = abs(omega_new - omega_c) < tol
-            omega_c = omega_new
-            if done:
-                break
-        tau = (tau0[0] + gq * omega_c, tau0[1] + gp * omega_c, tau0[2])
+        tau, f_cmd, _omega_c = omega_fixed_point(prm[P.actuation :], nom, sign, thrust, tau0, _II_GYRO, nu)
         for a in range(3):
-            ds[12 + a] = X2[a]
-            ds[15 + a] = X2dot[a]
-        ds[18] = cmd[2] if yaw_rate else 0.0
-    f = mixer_inverse(tau[0], tau[1], tau[2], thrust, l_n, dy_n)
+            ds[E.td + a] = X2[a]
+            ds[E.td + 3 + a] = X2dot[a]
+        ds[E.psi_d] = cmd[2] if yaw_rate else 0.0
     for i in range(4):
-        forces[i] = f[i]
-    d = disturbance(t_held, prm, opt)
-    plant_rhs(s, max(f[0], 0.0), max(f[1], 0.0), max(f[2], 0.0), max(f[3], 0.0), ptrue, sign, d, ds)
+        forces[i] = f_cmd[i]
+    f = apply_command(nom, work.hold, thrust, tau, f_cmd, False)[3]
+    plant_rates(
+        xp, trig, thrust_axis_trig(trig), f[0], f[1], f[2], f[3], work.ptrue, sign, d, False, False, ds[E.plant :]
+    )
 
 
-@njit(cache=True)
-def _check(t, s, forces, prm, opt, knots, table, half_dt, bounds):
-    """Exit code after a step (SPEC 6.3 and the observation box); 0 when the run goes on."""
+@njit(cache=True, error_model="numpy", _nrt=False)
+def step_status(t, s, forces, inp, bounds):
+    """Exit status code after a step: the engine's rules, then the observation box (``STATE_BOUND``).
+
+    The agent commands the attitude, so the engine's ``U'3 <= 0`` rule of the outer loop does not
+    apply. Returns the :class:`~iicontrol.sim.status.ExitStatus` value as an int (an enum member
+    returned to Python would be rebuilt on every call).
+    """
+    prm, opt = inp.prm, inp.opt
+    bad = False
     for i in range(N_STATE):
-        if not math.isfinite(s[i]):
-            return 1
-    if abs(s[7]) >= prm[L.P_limit_theta]:
-        return 2
-    pos_d, vel_d, _acc, _psi = reference_at(t, prm, opt, table, half_dt)
+        bad |= not math.isfinite(s[i])
+    pos_d, vel_d, _acc, _psi = reference_at(t, prm[P.reference :], opt[O.reference], inp.table, inp.half_dt)
     e2 = 0.0
     for a in range(3):
-        e2 += (s[a] - pos_d[a]) ** 2
-    if math.sqrt(e2) > prm[L.P_limit_pos_err]:
-        return 3
+        e2 += (s[E.plant + X.x + a] - pos_d[a]) ** 2
+    over = False
     for i in range(4):
-        if forces[i] > prm[L.P_limit_rotor_force]:
-            return 4
+        over |= forces[i] > prm[P.run + LL.limit_rotor_force]
+    code = exit_status(bad, over, s[E.plant + X.att1], math.sqrt(e2), 1.0, prm[P.run :])
+    if code != ExitStatus.OK:
+        return code.value
     for a in range(3):
-        if abs(s[3 + a] - vel_d[a]) > bounds[0] or abs(s[9 + a]) > bounds[1]:
-            return 6
-    return 0
+        if abs(s[E.plant + X.vx + a] - vel_d[a]) > bounds[0] or abs(s[E.plant + X.p + a]) > bounds[1]:
+            return ExitStatus.STATE_BOUND.value
+    return ExitStatus.OK.value
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def env_advance(
-    t0, s, cmd, mode, yaw_rate, prm, opt, knots, table, half_dt, dt, n, A, bw, cc, bounds, forces
-):
-    """Advance the joint state ``s`` in place by up to ``n`` fixed steps of ``dt`` with the action held.
+    t0, s, cmd, mode, yaw_rate, prm, opt, knots, table, half_dt, dt, n, A, bw, cc, bounds, forces, k, xs, scratch
+):  # fmt: skip
+    """Advance the state ``s`` in place by up to ``n`` fixed steps of ``dt`` with the action held.
+
+    The arguments are arrays rather than the loop's NamedTuples, which are built here: a
+    dispatch from Python types arrays fast and tuples slowly.
+
+    Args:
+        t0: Time of ``s``, s.
+        s: Environment state, shape (N_STATE,), advanced in place.
+        cmd: Physical command, shape (4,).
+        mode: ``MODE_TORQUE`` or ``MODE_ATTITUDE``.
+        yaw_rate: Attitude mode: ``cmd2`` is ψ̇d (else ψd).
+        prm: Parameter vector (layout :data:`~iicontrol.quadrotor.layout.P`).
+        opt: Integer options (layout :data:`~iicontrol.quadrotor.layout.O`).
+        knots: The episode's Gaussian-process knots, shape (N_PLANT, n, 2).
+        table: Reference table (unused by the built-in references), shape (m, 10).
+        half_dt: Half the step, s.
+        dt: Step, s.
+        n: Number of steps.
+        A: Butcher matrix, shape (stages, stages).
+        bw: Butcher weights, shape (stages,).
+        cc: Butcher nodes, shape (stages,).
+        bounds: Observation box ``(max velocity error m/s, max body rate rad/s)``.
+        forces: Output commanded rotor forces at the last step's first stage, N, shape (4,).
+        k: Stage-derivative scratch, shape (stages, N_STATE).
+        xs: Stage-state scratch, shape (N_STATE,).
+        scratch: Scratch, shape (9 + N_PLANT,): stage rotor forces, held command, true parameters.
 
     Returns:
-        ``(steps taken, exit code)``; the code is 0, or a key of :data:`REASONS` (the state is
-        kept at the step where the run diverged).
+        ``(steps taken, exit status code)``; the state is kept at the step where the run diverged.
 
     """
+    inp = LoopInputs(prm, opt, knots, table, half_dt)
+    work = LoopWork(scratch[4:9], scratch[9:])  # the hold is never active: the agent's command is the control
+    stage_forces = scratch[0:4]
     ns = bw.shape[0]
-    k = np.zeros((ns, N_STATE))
-    xs = np.zeros(N_STATE)
-    ptrue = np.zeros(L.N_PLANT)
-    scratch = np.zeros(4)
     for step in range(n):
         t = t0 + step * dt
-        env_stage(t, t, s, cmd, mode, yaw_rate, prm, opt, knots, ptrue, k[0], forces)
+        env_rates(t, t, s, cmd, mode, yaw_rate, inp, work, k[0], forces)
         for st in range(1, ns):
-            for i in range(N_STATE):
-                acc = 0.0
-                for j in range(st):
-                    acc += A[st, j] * k[j, i]
-                xs[i] = s[i] + dt * acc
-            t_st = t + cc[st] * dt
+            stage_state(s, k, A, st, dt, N_STATE, xs)
             t_held = t + cc[st] * dt * (1.0 - 1e-6)  # left limit for held signals, as the engine
-            env_stage(t_st, t_held, xs, cmd, mode, yaw_rate, prm, opt, knots, ptrue, k[st], scratch)
-        for i in range(N_STATE):
-            acc = 0.0
-            for j in range(ns):
-                acc += bw[j] * k[j, i]
-            s[i] += dt * acc
-        code = _check(t + dt, s, forces, prm, opt, knots, table, half_dt, bounds)
-        if code != 0:
+            env_rates(t + cc[st] * dt, t_held, xs, cmd, mode, yaw_rate, inp, work, k[st], stage_forces)
+        combine(s, k, bw, dt, N_STATE, xs)
+        code = step_status(t + dt, s, forces, inp, bounds)
+        if code != ExitStatus.OK:
             return step + 1, code
-    return n, 0
+    return n, ExitStatus.OK.value
 
 
 # --------------------------------------------------------------------------- environment
@@ -275,12 +258,12 @@ def _nonnegative(value: float, field: str) -> float:
 
 
 class QuadrotorTrackEnv(gymnasium.Env):
-    """Reference tracking with the quadrotor of SPEC 3.1 (see the module docstring for the spaces).
+    """Reference tracking with the engine's quadrotor (see the module docstring for the spaces).
 
     Args:
         config: :class:`~iicontrol.quadrotor.config.QuadrotorConfig` or a mapping (validated like a
             scenario file); default: built from ``scenario``/``variant``/``overrides``
-            (``iicontrol.api.make_config``), i.e. the SPEC defaults (helix) when none is given.
+            (``iicontrol.api.make_config``), i.e. the defaults (helix) when none is given.
         scenario: Scenario name or TOML path (ignored when ``config`` is given).
         variant: Variant of ``scenario``.
         overrides: Dotted-key overrides (``{"reference.kind": "setpoint"}``).
@@ -361,12 +344,17 @@ class QuadrotorTrackEnv(gymnasium.Env):
         self.max_yaw_rate = _positive(max_yaw_rate, "max_yaw_rate")
         self.max_torque = torque
         self.control_cost = _nonnegative(control_cost, "control_cost")
-        _x0, prm, opt = build_element(config)
-        prm[L.P_duration] = self.duration
+        # the attitude mode's inner loop is ``ii`` whatever ``inner.controller`` says: its gains fill the view
+        _x0, prm, opt = build_element(
+            config.model_copy(update={"inner": config.inner.model_copy(update={"controller": "ii"})})
+        )
+        prm[P.run + LL.duration] = self.duration
         self._prm, self._opt = prm, opt
         self._table = np.zeros((1, 10))
+        self._reference_params = prm[P.reference :]
         tab = get_tableau(config.sim.integrator)
         self._tableau = (tab.a, tab.b, tab.c)
+        self._scratch = (np.zeros((tab.stages, N_STATE)), np.zeros(N_STATE), np.zeros(9 + N_PLANT))
         self._weight = float(config.inner.nominal.get("m", config.plant.m)) * float(
             config.inner.nominal.get("g", config.plant.g)
         )
@@ -382,7 +370,7 @@ class QuadrotorTrackEnv(gymnasium.Env):
         sen = config.sensor
         self._sigma = (sen.position_sigma, sen.attitude_sigma, sen.body_rate_sigma)
         self._state = np.zeros(N_STATE)
-        self._knots = np.zeros((L.N_PLANT, 2, 2))
+        self._knots = np.zeros((N_PLANT, 2, 2))
         self._forces = np.zeros(4)
         self._frame = 0
         self._done = True
@@ -415,37 +403,39 @@ class QuadrotorTrackEnv(gymnasium.Env):
         return self._frame * self.frame_skip * self.dt
 
     def _reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        pos_d, vel_d, _acc, _psi = reference_at(t, self._prm, self._opt, self._table, 0.5 * self.dt)
+        pos_d, vel_d, _acc, _psi = reference_at(
+            t, self._reference_params, self._opt[O.reference], self._table, 0.5 * self.dt
+        )
         return np.array(pos_d), np.array(vel_d)
 
-    def _observe(self) -> tuple[np.ndarray, float]:
-        s = self._state
+    def _observe(self) -> tuple[np.ndarray, float, np.ndarray]:
+        """Observation, position error (m) and reference position (m) at the current state."""
+        xp = self._state[E.plant :]
         pos_d, vel_d = self._reference(self.t)
-        e_pos = s[0:3] - pos_d
+        e_pos = xp[X.x : X.x + 3] - pos_d
         err = float(np.linalg.norm(e_pos))
         obs = np.empty(12)
         obs[0:3] = e_pos
-        obs[3:6] = s[3:6] - vel_d
-        obs[6:9] = (_wrap(s[6]), s[7], _wrap(s[8]))
-        obs[9:12] = s[9:12]
+        obs[3:6] = xp[X.vx : X.vx + 3] - vel_d
+        obs[6:9] = (_wrap(xp[X.att0]), xp[X.att1], _wrap(xp[X.att2]))
+        obs[9:12] = xp[X.p : X.p + 3]
         rng = self.np_random
         for start, sigma in zip((0, 6, 9), self._sigma, strict=True):
             if sigma > 0:
                 obs[start : start + 3] += sigma * rng.standard_normal(3)
         obs = np.clip(np.nan_to_num(obs), self.observation_space.low, self.observation_space.high)
-        return obs, err
+        return obs, err, pos_d
 
     def _info(
-        self, err: float, code: int, command: np.ndarray | None, diverged_at: float | None = None
+        self, err: float, pos_d: np.ndarray, code: int, command: np.ndarray | None, diverged_at: float | None = None
     ) -> dict:
-        pos_d, _vel_d = self._reference(self.t)
         return {
             "t": self.t,
-            "status": "ok" if code == 0 else "diverged",
-            "diverged_reason": REASONS[code],
+            "status": "ok" if code == ExitStatus.OK else "diverged",
+            "diverged_reason": ExitStatus(code).message,
             "diverged_at": diverged_at,
             "position_error": err,
-            "state": self._state[:12].copy(),
+            "state": self._state[PLANT12],
             "reference": pos_d,
             "rotor_forces": self._forces.copy(),
             "command": np.zeros(4) if command is None else command.copy(),
@@ -457,30 +447,29 @@ class QuadrotorTrackEnv(gymnasium.Env):
         super().reset(seed=seed)
         rng = self.np_random
         cfg = self.config.initial
-        s = np.zeros(N_STATE)
+        x12 = np.zeros(12)
         state = (options or {}).get("state")
         if state is not None:
             x12 = np.asarray(state, dtype=np.float64)
             if x12.shape != (12,) or not np.all(np.isfinite(x12)):
-                raise ConfigError(
-                    "options.state: must be 12 finite numbers (x y z vx vy vz phi theta psi p q r)"
-                )
-            s[:12] = x12
+                raise ConfigError("options.state: must be 12 finite numbers (x y z vx vy vz phi theta psi p q r)")
         else:
-            s[0:3] = np.asarray(cfg.position) + rng.uniform(-1.0, 1.0, 3) * self.initial_position_range
-            s[3:6] = cfg.velocity
-            s[6:9] = np.asarray(cfg.attitude) + rng.uniform(-1.0, 1.0, 3) * self.initial_attitude_range
-            s[9:12] = cfg.body_rates
-        s[12:15] = s[6:9]  # differentiator starts at the current attitude, X2(0) = 0
-        s[18] = s[8]  # yaw command starts at the current yaw
+            x12[0:3] = np.asarray(cfg.position) + rng.uniform(-1.0, 1.0, 3) * self.initial_position_range
+            x12[3:6] = cfg.velocity
+            x12[6:9] = np.asarray(cfg.attitude) + rng.uniform(-1.0, 1.0, 3) * self.initial_attitude_range
+            x12[9:12] = cfg.body_rates
+        s = np.zeros(N_STATE)
+        s[PLANT12] = x12
+        s[E.td : E.td + 3] = x12[6:9]  # differentiator starts at the current attitude, X2(0) = 0
+        s[E.psi_d] = x12[8]  # yaw command starts at the current yaw
         self._state = s
-        self._opt[L.OPT_SEED] = int(rng.integers(0, 2**31 - 1))
-        self._knots = uncertainty_knots(self._prm, self._opt)
+        self._opt[O.seed] = int(rng.integers(0, 2**31 - 1))
+        self._knots = element_knots(self._prm, self._opt)  # the episode's Gaussian-process knots
         self._forces = np.full(4, self._weight / 4.0)
         self._frame = 0
         self._done = False
-        obs, err = self._observe()
-        return obs, self._info(err, 0, None)
+        obs, err, pos_d = self._observe()
+        return obs, self._info(err, pos_d, ExitStatus.OK, None)
 
     def step(self, action):
         """Hold ``action`` for ``frame_skip`` steps; return ``(obs, reward, terminated, truncated, info)``."""
@@ -490,21 +479,21 @@ class QuadrotorTrackEnv(gymnasium.Env):
         command = self.command_from_action(a)
         A, bw, cc = self._tableau
         steps, code = env_advance(
-            self.t, self._state, command, _MODES[self.mode], _YAW[self.yaw], self._prm, self._opt,
-            self._knots, self._table, 0.5 * self.dt, self.dt, self.frame_skip, A, bw, cc, self._bounds,
-            self._forces,
+            self.t, self._state, command, _MODES[self.mode], _YAW[self.yaw], self._prm, self._opt, self._knots,
+            self._table, 0.5 * self.dt, self.dt, self.frame_skip, A, bw, cc, self._bounds, self._forces,
+            *self._scratch,
         )  # fmt: skip
         t0 = self.t
         self._frame += 1
-        obs, err = self._observe()
-        terminated = code != 0
+        obs, err, pos_d = self._observe()
+        terminated = code != ExitStatus.OK
         truncated = (not terminated) and self._frame >= self.n_frames
         self._done = terminated or truncated
         if math.isfinite(err):
             reward = -err - self.control_cost * float(a @ a)
         else:
-            reward = -float(self._prm[L.P_limit_pos_err])
-        info = self._info(err, code, command, t0 + steps * self.dt if terminated else None)
+            reward = -float(self._prm[P.run + LL.limit_position_error])
+        info = self._info(err, pos_d, code, command, t0 + steps * self.dt if terminated else None)
         return obs, float(reward), bool(terminated), bool(truncated), info
 
 

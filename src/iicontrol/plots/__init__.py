@@ -1,4 +1,4 @@
-"""Figures of the quadrotor scenarios (thesis chapters 5-7) and of table-valued scenarios.
+"""Figures of the quadrotor (thesis chapters 5-7) and drilling (chapter 8) scenarios and of table-valued ones.
 
 Modules (matplotlib is imported only when a figure is drawn, so importing this
 package is cheap):
@@ -9,7 +9,10 @@ package is cheap):
 - :mod:`iicontrol.plots.sets`: the thesis figure sets (``chapter5_comparison``,
   ``chapter5_uncertain``, ``chapter6_observers``, ``chapter7_adaptive``);
 - :mod:`iicontrol.plots.runs`: ``plot_run``, the figures of one run directory;
-- :mod:`iicontrol.plots.maps`: ``stability_heatmap``, ``stability_boundaries``, ``tradeoff``.
+- :mod:`iicontrol.plots.maps`: ``stability_heatmap``, ``stability_boundaries``, ``tradeoff``,
+  ``bound_vs_simulation``, ``k_sensitivity``;
+- :mod:`iicontrol.plots.drilling`: the chapter 8 figures (``plot_drilling_comparison``,
+  ``plot_drilling_run``, ``parameter_trace_figure``).
 
 Every figure is written as PNG and SVG, atomically and deterministically.
 """
@@ -32,11 +35,17 @@ _EXPORTS = {
     "chapter5_uncertain": "sets",
     "chapter6_observers": "sets",
     "chapter7_adaptive": "sets",
+    "drilling_comparison": "sets",
     "draw_figures": "sets",
     "plot_run": "runs",
     "stability_heatmap": "maps",
     "stability_boundaries": "maps",
     "tradeoff": "maps",
+    "bound_vs_simulation": "maps",
+    "k_sensitivity": "maps",
+    "plot_drilling_comparison": "drilling",
+    "plot_drilling_run": "drilling",
+    "parameter_trace_figure": "drilling",
 }
 
 __all__ = sorted(_EXPORTS)

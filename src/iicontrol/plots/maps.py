@@ -1,6 +1,6 @@
-"""Figures of table-valued scenarios: the chapter 5 stability map and the chapter 6 trade-off.
+"""Figures of table-valued scenarios: chapter 5 stability map, bound and k sensitivity; chapter 6 trade-off.
 
-A stability-map table (``ch5-stability-map``, SPEC 6.16) has one row per run
+A stability-map table (``ch5-stability-map``, thesis 5.4.2) has one row per run
 with columns ``controller``, ``amplitude`` (relative amplitude ``A`` of
 ``k_r(t)`` and ``I_R(t)``), ``frequency_multiplier`` (on both default
 frequencies), ``stable`` (bool) and ``diverged_at`` (s or NaN). Several rows at
@@ -10,6 +10,9 @@ Amplitudes that are not positive cannot sit on the log axis and are left out.
 A trade-off table (``ch6-observers`` at matched error-decay rates) has columns
 ``observer``, ``decay_time`` (s) and ``vel_err_std`` (m/s; a per-axis sequence is
 averaged over the axes).
+
+The Theorem 5.2 figure (``ch5-robustness-bound``) and the thrust-coefficient figure
+(``ch5-k-sensitivity``) draw those scenarios' ``table.parquet``.
 
 Each function writes ``<path_stem>.png`` and ``<path_stem>.svg`` and returns the
 paths, or ``[]`` when the table lacks the columns or rows to draw.
@@ -232,6 +235,90 @@ def tradeoff(table: Any, path_stem: Path, title: str) -> list[Path]:
         ax.set_yscale("log")
         ax.set_xlabel("estimation error decay time [s]")
         ax.set_ylabel("velocity estimation error std [m/s]")
+        ax.legend(loc="best")
+        fig.suptitle(title)
+        return save_figure(fig, path_stem)
+
+
+def bound_vs_simulation(
+    table: Any, certified_amplitude: float, tolerated_amplitude: float | None, path_stem: Path, title: str
+) -> list[Path]:
+    """Corrected bound b, printed b and simulated limsup ‖e‖ against the amplitude (log-log, ``ch5-robustness-bound``).
+
+    Args:
+        table: One row per amplitude: ``amplitude``, ``limsup_e``, ``certified``, ``b``, ``b_thesis``.
+        certified_amplitude: Largest amplitude Theorem 5.2 (corrected) certifies.
+        tolerated_amplitude: Smallest simulated amplitude that was not stable (None: none).
+        path_stem: Output path without suffix.
+        title: Figure title.
+
+    """
+    rows = table[table["amplitude"] > 0]
+    with figure(figsize=(8.0, 5.5)) as fig:
+        ax = fig.add_subplot()
+        ax.plot(
+            rows["amplitude"], rows["limsup_e"], marker="o", color=colour(0), label="simulated limsup ||e||"
+        )
+        cert = rows[rows["certified"]]
+        ax.plot(cert["amplitude"], cert["b"], marker="s", color=colour(1), label="bound b (5.58, corrected)")
+        ax.plot(
+            cert["amplitude"],
+            cert["b_thesis"],
+            marker="^",
+            linestyle=":",
+            color=colour(3),
+            label="b as printed (5.58, wrong)",
+        )
+        ax.axvline(certified_amplitude, color=colour(1), linestyle="--", label="largest certified A")
+        if tolerated_amplitude is not None:
+            ax.axvline(
+                tolerated_amplitude,
+                color=colour(0),
+                linestyle="--",
+                label="smallest A not stable (simulation)",
+            )
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("relative amplitude A of k_r(t), I_R(t) [-]")
+        ax.set_ylabel("||e|| = ||(e1, e2)|| [rad, rad/s]")
+        ax.legend(loc="best")
+        fig.suptitle(title)
+        return save_figure(fig, path_stem)
+
+
+def k_sensitivity(table: Any, path_stem: Path, title: str) -> list[Path]:
+    """Maximum position error over t in [20, 30] s against k / k_default, per controller and assumption.
+
+    Args:
+        table: ``ch5-k-sensitivity`` rows: ``variant``, ``assumption`` (``baseline``, ``consistent``,
+            ``mismatched``), ``k_factor``, ``pos_err_max_20_30`` (m).
+        path_stem: Output path without suffix.
+        title: Figure title.
+
+    """
+    import pandas as pd
+
+    with figure(figsize=(7.5, 5.0)) as fig:
+        ax = fig.add_subplot()
+        for i, variant in enumerate(dict.fromkeys(table["variant"])):
+            own = table[table["variant"] == variant]
+            baseline = own[own["assumption"] == "baseline"]
+            for assumption, style in (("consistent", "-"), ("mismatched", "--")):
+                rows = pd.concat([own[own["assumption"] == assumption], baseline], ignore_index=True).sort_values(
+                    "k_factor"
+                )
+                if len(rows) > len(baseline):
+                    ax.plot(
+                        rows["k_factor"],
+                        rows["pos_err_max_20_30"],
+                        marker="o",
+                        linestyle=style,
+                        color=colour(i),
+                        label=f"{variant}, {assumption}",
+                    )
+        ax.set_xscale("log", base=2)
+        ax.set_xlabel("plant thrust coefficient k / 3.13e-5 [-]")
+        ax.set_ylabel("max position error, t in [20, 30] s [m]")
         ax.legend(loc="best")
         fig.suptitle(title)
         return save_figure(fig, path_stem)

@@ -1,4 +1,8 @@
-"""Figures of a single run, written into its run directory's ``figures/`` (SPEC 6.14)."""
+"""Figures of a single run, written into its run directory's ``figures/``.
+
+A :class:`~iicontrol.sim.result.Result` writes data only; whoever writes a run directory draws
+its figures with :func:`draw_run_figures`.
+"""
 
 from __future__ import annotations
 
@@ -40,3 +44,21 @@ def run_figure_stems(result: Any) -> list[str]:
     if adaptive_estimate_columns({result.name: result}):
         stems.append("parameter_estimates")
     return stems
+
+
+def draw_run_figures(result: Any, figures_dir: str | Path) -> list[Path]:
+    """Draw a run's own figures into ``figures_dir``: :func:`plot_run`, or the drilling set for a drilling run.
+
+    Args:
+        result: A :class:`~iicontrol.sim.result.Result` of either plant.
+        figures_dir: Output directory, created if missing.
+
+    Returns:
+        The PNG and SVG paths written.
+
+    """
+    if result.config.get("scenario", {}).get("plant") == "drilling":
+        from .drilling import plot_drilling_run
+
+        return plot_drilling_run(result, figures_dir)
+    return plot_run(result, figures_dir)

@@ -15,7 +15,11 @@ set                           file stems
 ``chapter6_observers``        path_3d, estimation_error, euler_angles (Figs 6.2-6.7)
 ``chapter7_adaptive``         path_3d, path_xy, euler_angles, control_inputs,
                               parameter_estimates (Figs 7.3-7.12)
+``drilling_comparison``       H, H_err, Psi, F_pad, estimates (chapter 8, Figs 8.2-8.8)
 ============================  ===============================================================
+
+:data:`COMPARISON_SETS` binds the names a scenario may give in ``[scenario] figures``
+(:data:`iicontrol.scenarios.runner_options.FIGURE_SETS`) to these functions.
 """
 
 from __future__ import annotations
@@ -133,3 +137,20 @@ def chapter7_adaptive(runs: Mapping[str, Any], figures_dir: str | Path, title: s
     ``parameter_estimates``.
     """
     return draw_figures(runs, figures_dir, title, SETS["chapter7_adaptive"])
+
+
+def drilling_comparison(runs: Mapping[str, Any], figures_dir: str | Path, title: str) -> list[Path]:
+    """Drilling comparison (chapter 8, thesis Figs 8.2-8.8): ``H``, ``H_err``, ``Psi``, ``F_pad``, ``estimates``."""
+    from .drilling import plot_drilling_comparison
+
+    return plot_drilling_comparison(runs, figures_dir, title)
+
+
+COMPARISON_SETS: dict[str, FigureFunction] = {
+    "chapter5_comparison": chapter5_comparison,
+    "chapter5_uncertain": chapter5_uncertain,
+    "chapter6_observers": chapter6_observers,
+    "chapter7_adaptive": chapter7_adaptive,
+    "drilling_comparison": drilling_comparison,
+}
+"""Comparison figure set name (a scenario's ``[scenario] figures``) -> the function that draws it."""

@@ -1,22 +1,24 @@
-"""Scenario configuration: pydantic models of the TOML schema of SPEC 6.13 (quadrotor).
+"""Scenario configuration: pydantic models of the quadrotor scenario TOML (docs/model.md, Scenario files).
 
 Every section forbids unknown keys; every error names the dotted field and the
 allowed range. Vectors of three gains accept a scalar (the same on every axis).
 Dotted paths (``inner.mu``, ``uncertainty.k_r.amplitude``) address every key
-for ``--set`` and ``--grid`` (:func:`apply_overrides`).
+for ``--set`` and ``--grid`` (:func:`iicontrol.overrides.apply_overrides`).
 """
 
 from __future__ import annotations
 
-import copy
 import math
-import tomllib
+from functools import partial
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
-from pydantic.functional_validators import BeforeValidator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
+from pydantic.functional_validators import AfterValidator, BeforeValidator
 
 from ..errors import ConfigError
+from ..overrides import format_validation_error
+from ..sim.blocks import Param
+from .controllers.registry import controller_names, gain_records
 from .params import PLANT_PARAM_NAMES, QuadrotorParams
 
 
@@ -34,6 +36,12 @@ Vec3 = Annotated[list[float], BeforeValidator(_vec3)]
 def _positive3(v: list[float], name: str) -> list[float]:
     if any(not (x > 0 and math.isfinite(x)) for x in v):
         raise ValueError(f"{name} must be > 0 and finite on every axis")
+    return v
+
+
+def _nonnegative3(v: list[float], name: str) -> list[float]:
+    if any(x < 0 for x in v):
+        raise ValueError(f"{name} must be >= 0 on every axis")
     return v
 
 
@@ -65,7 +73,7 @@ class ScenarioMeta(Section):
 
 
 class SimSection(Section):
-    """``[sim]``: integration (SPEC 6.5, 6.6)."""
+    """``[sim]``: integration (docs/model.md, Integrators; Sampled and continuous control)."""
 
     duration: float = Field(30.0, gt=0, le=1e5, description="simulated time, s")
     dt: float = Field(1e-3, gt=0, le=0.1, description="fixed step, s")
@@ -111,7 +119,7 @@ class PlantSection(Section):
 
 
 class ReferenceSection(Section):
-    """``[reference]``: helix (default) or set-point (SPEC 3.2)."""
+    """``[reference]``: helix (default) or set-point (docs/model.md, Reference trajectories)."""
 
     kind: Literal["helix", "setpoint"] = "helix"
     radius: float = Field(1.0, ge=0)
@@ -150,36 +158,29 @@ class OuterSection(Section):
         return _positive3(v, info.field_name)
 
 
-CONTROLLER_NAMES = ("ii", "ii-literal", "backstepping", "ideal", "ii-adaptive", "l1-adaptive")
+CONTROLLER_NAMES = controller_names()
 
 
-class InnerSection(Section):
-    """``[inner]``: inner-loop controller and its gains by their SPEC names."""
+def _gain_field(p: Param) -> tuple[Any, Any]:
+    """Pydantic field of a controller gain declared in the registry (bound and choices checked)."""
+    info = f"{p.description} ({p.unit}{', ' + p.thesis_ref if p.thesis_ref else ''})"
+    if p.choices:
+        return Literal[p.choices], Field(p.default, description=info)
+    if p.size == 3:
+        check = _positive3 if p.bound == "positive" else _nonnegative3 if p.bound == "nonnegative" else None
+        validators = [BeforeValidator(_vec3)] + ([AfterValidator(partial(check, name=p.name))] if check else [])
+        return Annotated[list[float], *validators], Field(list(p.default), description=info)
+    bounds = {"positive": {"gt": 0}, "nonnegative": {"ge": 0}}.get(p.bound, {})
+    return float, Field(p.default, description=info, **bounds)
 
-    controller: Literal["ii", "ii-literal", "backstepping", "ideal", "ii-adaptive", "l1-adaptive"] = "ii"
+
+class _InnerBase(Section):
+    """Fields of ``[inner]`` that belong to no controller (the controllers' gains come from the registry)."""
+
+    controller: Literal[CONTROLLER_NAMES] = "ii"
     attitude_reference: Literal["differentiator", "analytic"] = "differentiator"
-    mu: Vec3 = [8.0] * 3
-    gamma: Vec3 = [20.0] * 3
     Lambda: Vec3 = [15.0] * 3
-    Gamma1: Vec3 = [6.0] * 3
-    Gamma2: Vec3 = [20.0] * 3
-    T: Vec3 = [50.0] * 3
-    # I&I adaptive (SPEC 3.8, section 2)
-    target: Literal["ii", "rate"] = "ii"
-    gamma_kr: Vec3 = [2e-3] * 3
-    gamma_d: Vec3 = [50.0] * 3
-    K_B: Vec3 = [40.0] * 3
-    K_F: Vec3 = [40.0] * 3
-    Gamma_eta: Vec3 = [5.0] * 3
-    # L1 adaptive (SPEC 3.9, section 2)
-    a: Vec3 = [20.0] * 3
-    K_eta: Vec3 = [4.0, 4.0, 3.0]
-    Gamma: float = Field(1e4, gt=0)
-    k: float = Field(2.0, gt=0)
-    theta_max: float = Field(50.0, gt=0)
-    sigma_max: float = Field(200.0, gt=0)
-    eps: float = Field(0.1, gt=0)
-    # Ω fixed-point iteration (SPEC 6.2)
+    # Ω fixed-point iteration (docs/model.md, Net rotor speed inside the controllers)
     omega_iterations: int = Field(5, ge=1, le=100)
     omega_tolerance: float = Field(1e-9, gt=0)
     # analytic attitude reference η2d(t) = offset + amplitude sin(frequency t + phase)
@@ -193,19 +194,10 @@ class InnerSection(Section):
     # parameters the controllers assume, where they differ from the plant's
     nominal: dict[str, float] = {}
 
-    @field_validator(
-        "mu", "gamma", "Lambda", "Gamma1", "Gamma2", "T", "a", "K_eta", "K_B", "K_F", "Gamma_eta"
-    )
+    @field_validator("Lambda")
     @classmethod
     def _pos(cls, v, info):
         return _positive3(v, info.field_name)
-
-    @field_validator("gamma_kr", "gamma_d")
-    @classmethod
-    def _nonneg(cls, v, info):
-        if any(x < 0 for x in v):
-            raise ValueError(f"{info.field_name} must be >= 0 on every axis")
-        return v
 
     @field_validator("nominal")
     @classmethod
@@ -218,8 +210,17 @@ class InnerSection(Section):
         return v
 
 
+InnerSection = create_model(
+    "InnerSection",
+    __base__=_InnerBase,
+    __doc__="``[inner]``: inner-loop controller, differentiator, Ω iteration and every controller's gains.",
+    __module__=__name__,
+    **{name: _gain_field(p) for name, p in gain_records().items()},
+)
+
+
 class ObserverSection(Section):
-    """``[observer]``: velocity observer (SPEC 3.7)."""
+    """``[observer]``: velocity observer (thesis (6.16) corrected; docs/model.md, Velocity observers)."""
 
     kind: Literal["none", "ii", "luenberger"] = "none"
     lambda_: Vec3 = Field([5.0] * 3, alias="lambda")
@@ -240,7 +241,7 @@ class ObserverSection(Section):
 
 
 class SensorSection(Section):
-    """``[sensor]``: measurement noise (SPEC section 2); samples held between sensor ticks."""
+    """``[sensor]``: measurement noise (docs/model.md, Position sensor); samples held between sensor ticks."""
 
     position_sigma: float = Field(0.0, ge=0, description="m per sample")
     attitude_sigma: float = Field(0.0, ge=0, description="rad per sample")
@@ -277,7 +278,7 @@ class DisturbanceSection(Section):
 
 
 class LimitsSection(Section):
-    """``[limits]``: divergence rules of SPEC 6.3."""
+    """``[limits]``: divergence rules of docs/model.md, Exit status."""
 
     theta_deg: float = Field(89.0, gt=0, le=90)
     position_error: float = Field(100.0, gt=0)
@@ -299,7 +300,6 @@ class QuadrotorConfig(Section):
     uncertainty: dict[str, UncertaintyEntry] = {}
     disturbance: DisturbanceSection = DisturbanceSection()
     limits: LimitsSection = LimitsSection()
-    extra: dict[str, Any] = Field({}, description="scenario-runner settings (e.g. bisection ranges)")
 
     @field_validator("uncertainty")
     @classmethod
@@ -314,69 +314,10 @@ class QuadrotorConfig(Section):
         return self.model_dump(by_alias=True, mode="json")
 
 
-# --------------------------------------------------------------------------- errors and overrides
-def format_validation_error(exc: ValidationError, prefix: str = "") -> str:
-    """One line per problem: ``dotted.field: message (got value)``."""
-    lines = []
-    for err in exc.errors():
-        loc = ".".join(str(p) for p in err["loc"] if p != "__root__")
-        where = f"{prefix}{loc}" if loc else prefix.rstrip(".") or "config"
-        msg = err["msg"].removeprefix("Value error, ")
-        if err["type"] == "extra_forbidden":
-            msg = "unknown key"
-        got = err.get("input")
-        shown = (
-            ""
-            if err["type"] in ("extra_forbidden", "missing") or isinstance(got, dict)
-            else f" (got {got!r})"
-        )
-        lines.append(f"{where}: {msg}{shown}")
-    return "; ".join(lines)
-
-
+# --------------------------------------------------------------------------- validation
 def validate_quadrotor(data: dict[str, Any]) -> QuadrotorConfig:
     """Validate a plain configuration dict; raise ConfigError naming every bad field."""
     try:
         return QuadrotorConfig.model_validate(data)
     except ValidationError as exc:
         raise ConfigError(format_validation_error(exc)) from None
-
-
-def parse_value(text: str) -> Any:
-    """Parse a ``--set`` value as a TOML literal; bare words are strings."""
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
-
-
-def parse_assignment(item: str) -> tuple[str, Any]:
-    """Split ``dotted.key=value`` and parse the value (ConfigError if malformed)."""
-    if "=" not in item:
-        raise ConfigError(f"--set: expected dotted.key=value, got {item!r}")
-    key, _, value = item.partition("=")
-    key = key.strip()
-    if not key or any(not part for part in key.split(".")):
-        raise ConfigError(f"--set: malformed key {key!r}")
-    return key, parse_value(value.strip())
-
-
-def apply_overrides(data: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
-    """Return a deep copy of ``data`` with dotted-path overrides applied.
-
-    Unknown paths are not rejected here; validation rejects them with the field name.
-    """
-    out = copy.deepcopy(data)
-    for key, value in overrides.items():
-        parts = key.split(".")
-        node = out
-        for part in parts[:-1]:
-            nxt = node.get(part)
-            if nxt is None:
-                nxt = {}
-                node[part] = nxt
-            elif not isinstance(nxt, dict):
-                raise ConfigError(f"{key}: {part!r} is a value, not a section")
-            node = nxt
-        node[parts[-1]] = value
-    return out

@@ -1,6 +1,6 @@
-"""Quadrotor rigid-body model, rotations and rotor mixer (thesis ch. 4, SPEC 3.1).
+"""Quadrotor rigid-body model, rotations and rotor mixer (thesis ch. 4; docs/model.md, Quadrotor plant).
 
-Equations (corrected as in SPEC section 1, chapter 4)::
+Equations (corrected as in docs/errata.md, chapter 4)::
 
     J1(η2) = Rz(ψ) Ry(θ) Rx(φ)                                  (4.3)
     J2(η2) = [[1, sφ tθ, cφ tθ], [0, cφ, −sφ], [0, sφ/cθ, cφ/cθ]]   (4.5), entry (3,2) corrected
@@ -18,12 +18,67 @@ the closed loop allocates nothing per step. Parameter vectors follow
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 import numpy as np
 from numba import njit
 
-# indices into a plant parameter vector
-I_M, I_G, I_KT, I_KR, I_IX, I_IY, I_IZ, I_L, I_IR, I_K, I_CD = range(11)
+from ..sim.blocks import Block, Option, Param, Quantity, choice_names
+from .params import PI, PLANT_PARAMS
+
+
+class AttitudeModel(IntEnum):
+    """How the plant block holds the attitude: Euler angles (φ, θ, ψ) or a unit quaternion (w, x, y, z)."""
+
+    EULER = 0
+    QUATERNION = 1
+
+
+#: Position and velocity in the world frame: the first six plant states and log columns.
+TRANSLATION = (
+    Quantity("x", "m", "position, world x", "(4.10)"),
+    Quantity("y", "m", "position, world y", "(4.10)"),
+    Quantity("z", "m", "position, world z (up)", "(4.10)"),
+    Quantity("vx", "m/s", "velocity, world x", "(4.10)"),
+    Quantity("vy", "m/s", "velocity, world y", "(4.10)"),
+    Quantity("vz", "m/s", "velocity, world z", "(4.10)"),
+)
+
+#: The rigid-body plant of docs/model.md, Quadrotor plant: state, true parameters, options, logged columns.
+PLANT = Block(
+    "plant",
+    "quadrotor rigid body driven by four rotor forces, (4.10), (4.14), (4.15)",
+    states=TRANSLATION
+    + (
+        Quantity("att0", "rad or -", "roll φ (Euler model) or quaternion w", "(4.3)"),
+        Quantity("att1", "rad or -", "pitch θ (Euler model) or quaternion x", "(4.3)"),
+        Quantity("att2", "rad or -", "yaw ψ (Euler model) or quaternion y", "(4.3)"),
+        Quantity("att3", "-", "unused (Euler model, zero derivative) or quaternion z", "(4.3)"),
+        Quantity("p", "rad/s", "body rate about body x", "(4.14)"),
+        Quantity("q", "rad/s", "body rate about body y", "(4.14)"),
+        Quantity("r", "rad/s", "body rate about body z", "(4.14)"),
+    ),
+    params=PLANT_PARAMS
+    + (Param("omega_sign", "-", "sign s of Ω = s(Ω1 − Ω2 + Ω3 − Ω4): +1 thesis, −1 physical", "(4.14)", default=1.0),),
+    options=(Option("attitude_model", "attitude representation of the plant state", choice_names(AttitudeModel)),),
+    logs=TRANSLATION
+    + (
+        Quantity("phi", "rad", "roll φ (ZYX Euler angles)", "(4.3)"),
+        Quantity("theta", "rad", "pitch θ", "(4.3)"),
+        Quantity("psi", "rad", "yaw ψ", "(4.3)"),
+        Quantity("p", "rad/s", "body rate about body x", "(4.14)"),
+        Quantity("q", "rad/s", "body rate about body y", "(4.14)"),
+        Quantity("r", "rad/s", "body rate about body z", "(4.14)"),
+    ),
+)
+#: Offsets of the plant states within the plant block (``X.vx``, ``X.att0``, ``X.p``).
+X = PLANT.state_offsets()
+#: Offsets within the plant's parameter view (true parameters, then the Ω sign).
+LP = PLANT.param_offsets()
+
+# Plant-parameter indices under their former names (derived from :data:`~iicontrol.quadrotor.params.PI`).
+I_M, I_G, I_KT, I_KR, I_IX, I_IY, I_IZ = PI.m, PI.g, PI.k_t, PI.k_r, PI.I_x, PI.I_y, PI.I_z
+I_L, I_IR, I_K, I_CD = PI.l, PI.I_R, PI.k, PI.c_d
 
 
 @njit(cache=True, error_model="numpy")
@@ -129,7 +184,7 @@ def euler_rate_matrix_dot_times_trig(tr, phid, thetad, p, q, r):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def euler_rate_matrix_dot_times(phi, theta, phid, thetad, p, q, r):
-    """J̇2(η2, η̇2) ν2, with J̇2 = (∂J2/∂φ) φ̇ + (∂J2/∂θ) θ̇ (SPEC 3.1)."""
+    """J̇2(η2, η̇2) ν2, with J̇2 = (∂J2/∂φ) φ̇ + (∂J2/∂θ) θ̇ (docs/model.md, Quadrotor plant)."""
     return euler_rate_matrix_dot_times_trig(euler_trig(phi, theta, 0.0), phid, thetad, p, q, r)
 
 
@@ -154,7 +209,7 @@ def mixer(f1, f2, f3, f4, arm, d_y):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def mixer_inverse(tau_p, tau_q, tau_r, thrust, arm, d_y):
-    """Inverse of (4.15) (SPEC 3.1): (τ, u_T) -> rotor forces (f1, f2, f3, f4), N."""
+    """Inverse of (4.15) (docs/model.md, Rotor mixer): (τ, u_T) -> rotor forces (f1, f2, f3, f4), N."""
     a = 0.25 * thrust
     b = tau_r / (4.0 * d_y)
     return (
@@ -167,13 +222,16 @@ def mixer_inverse(tau_p, tau_q, tau_r, thrust, arm, d_y):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def rotor_speed(force, k):
-    """Ω_i = sqrt(max(f_i, 0)/k), rad/s (SPEC 6.1)."""
+    """Ω_i = sqrt(max(f_i, 0)/k), rad/s (docs/model.md, Rotor speeds and the sign of Omega)."""
     return math.sqrt(force / k) if force > 0.0 else 0.0
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def net_rotor_speed(f1, f2, f3, f4, k, sign):
-    """Ω = sign·(Ω1 − Ω2 + Ω3 − Ω4) of (4.14); sign +1 thesis, −1 physical (SPEC section 1)."""
+    """Ω = sign·(Ω1 − Ω2 + Ω3 − Ω4) of (4.14); sign +1 thesis, −1 physical.
+
+    See docs/model.md, Rotor speeds and the sign of Omega.
+    """
     return net_rotor_speed_inv(f1, f2, f3, f4, 1.0 / k, sign)
 
 
@@ -181,7 +239,8 @@ def net_rotor_speed(f1, f2, f3, f4, k, sign):
 def net_rotor_speed_inv(f1, f2, f3, f4, inv_k, sign):
     """:func:`net_rotor_speed` with ``1/k`` given: ``Ω_i = sqrt(max(f_i, 0)·(1/k))``, summed pairwise.
 
-    The closed loop evaluates Ω several times per call (SPEC 6.2); a product and a
+    The closed loop evaluates Ω several times per call (docs/model.md, Net rotor speed inside
+    the controllers); a product and a
     balanced sum shorten that dependency chain (same value to rounding).
     """
     return sign * rotor_speed_sum(f1 * inv_k, f2 * inv_k, f3 * inv_k, f4 * inv_k)
@@ -262,14 +321,67 @@ def quaternion_derivative(w, x, y, z, p, q, r):
     )
 
 
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def plant_rates(xp, trig, axis, f1, f2, f3, f4, ptrue, sign, d, quaternion, frozen, dxp):
+    """Evaluate the plant right-hand side (docs/model.md, Quadrotor plant): (4.10), (4.14), (4.15).
+
+    The one copy of the rigid-body equations: the compiled closed loop, the numpy reference
+    :func:`plant_derivative` and the environments call it.
+
+    Args:
+        xp: Plant state (block :data:`PLANT`), shape (>= 13,): position, velocity, attitude
+            (Euler angles and a pad, or a quaternion), body rates.
+        trig: :func:`euler_trig` of the Euler angles (used by the Euler model).
+        axis: Thrust axis J1(η2) e3, 3-tuple.
+        f1: Applied force of rotor 1, N (>= 0).
+        f2: Applied force of rotor 2, N (>= 0).
+        f3: Applied force of rotor 3, N (>= 0).
+        f4: Applied force of rotor 4, N (>= 0).
+        ptrue: True plant parameters (:data:`~iicontrol.quadrotor.params.PI` order), shape (N_PLANT,).
+        sign: Ω sign convention, +1 thesis, −1 physical.
+        d: Angular-acceleration disturbance d(t) of (5.45), rad/s², 3-tuple.
+        quaternion: Whether the attitude block holds a quaternion.
+        frozen: Hold attitude and body rates (the ideal inner loop, η2 := η2d).
+        dxp: Output derivative, shape (>= 13,).
+
+    Returns:
+        ``(τ_p, τ_q, τ_r, u_T, Ω)``: the applied wrench (N·m, N) and net rotor speed (rad/s).
+
+    """
+    tp, tq, tr, thrust = mixer(f1, f2, f3, f4, ptrue[PI.l], ptrue[PI.c_d] / ptrue[PI.k])
+    omega = net_rotor_speed(f1, f2, f3, f4, ptrue[PI.k], sign)
+    vx, vy, vz = xp[X.vx], xp[X.vy], xp[X.vz]
+    m, g, k_t = ptrue[PI.m], ptrue[PI.g], ptrue[PI.k_t]
+    acc = translational_acceleration(vx, vy, vz, axis[0], axis[1], axis[2], thrust, m, g, k_t)
+    dxp[X.x], dxp[X.y], dxp[X.z] = vx, vy, vz
+    dxp[X.vx], dxp[X.vy], dxp[X.vz] = acc
+    if frozen:
+        for i in range(X.att0, X.r + 1):
+            dxp[i] = 0.0
+        return tp, tq, tr, thrust, omega
+    p, q, r = xp[X.p], xp[X.q], xp[X.r]
+    ix, iy, iz = ptrue[PI.I_x], ptrue[PI.I_y], ptrue[PI.I_z]
+    fx, fy, fz = rotational_drift(p, q, r, omega, ix, iy, iz, ptrue[PI.I_R], ptrue[PI.k_r])
+    dxp[X.p] = fx + tp / ptrue[PI.I_x] + d[0]
+    dxp[X.q] = fy + tq / ptrue[PI.I_y] + d[1]
+    dxp[X.r] = fz + tr / ptrue[PI.I_z] + d[2]
+    if quaternion:
+        qd = quaternion_derivative(xp[X.att0], xp[X.att1], xp[X.att2], xp[X.att3], p, q, r)
+        dxp[X.att0], dxp[X.att1], dxp[X.att2], dxp[X.att3] = qd
+    else:
+        dxp[X.att0], dxp[X.att1], dxp[X.att2] = euler_rates_trig(trig, p, q, r)
+        dxp[X.att3] = 0.0
+    return tp, tq, tr, thrust, omega
+
+
 def plant_derivative(state, forces, params, omega_sign: float = 1.0, disturbance=(0.0, 0.0, 0.0)):
-    """12-state Euler form of SPEC 3.1 driven by rotor forces (numpy reference, not compiled).
+    """12-state Euler form of docs/model.md, Quadrotor plant, driven by rotor forces (numpy, wraps :func:`plant_rates`).
 
     Args:
         state: ``(x, y, z, vx, vy, vz, φ, θ, ψ, p, q, r)``, shape (12,), SI units, rad.
         forces: Rotor forces ``(f1, f2, f3, f4)`` in N, shape (4,); negative values are clipped to 0.
         params: :class:`~iicontrol.quadrotor.params.QuadrotorParams`.
-        omega_sign: +1 thesis convention, −1 physical (SPEC section 1, chapter 4).
+        omega_sign: +1 thesis convention, −1 physical (docs/model.md, Quadrotor plant).
         disturbance: Angular-acceleration disturbance d, rad/s², shape (3,).
 
     Returns:
@@ -278,18 +390,14 @@ def plant_derivative(state, forces, params, omega_sign: float = 1.0, disturbance
     """
     s = np.asarray(state, dtype=np.float64)
     f = np.maximum(np.asarray(forces, dtype=np.float64), 0.0)
-    pr = params
-    tau_p, tau_q, tau_r, thrust = mixer(f[0], f[1], f[2], f[3], pr.l, pr.d_y)
-    omega = net_rotor_speed(f[0], f[1], f[2], f[3], pr.k, omega_sign)
-    ax, ay, az = thrust_axis(s[6], s[7], s[8])
-    acc = translational_acceleration(s[3], s[4], s[5], ax, ay, az, thrust, pr.m, pr.g, pr.k_t)
-    rates = euler_rates(s[6], s[7], s[9], s[10], s[11])
-    fx, fy, fz = rotational_drift(s[9], s[10], s[11], omega, pr.I_x, pr.I_y, pr.I_z, pr.I_R, pr.k_r)
-    out = np.empty(12)
-    out[0:3] = s[3:6]
-    out[3:6] = acc
-    out[6:9] = rates
-    out[9] = fx + tau_p / pr.I_x + disturbance[0]
-    out[10] = fy + tau_q / pr.I_y + disturbance[1]
-    out[11] = fz + tau_r / pr.I_z + disturbance[2]
-    return out
+    xp = np.zeros(PLANT.n_states)
+    xp[X.x : X.att0 + 3] = s[0:9]
+    xp[X.p : X.r + 1] = s[9:12]
+    trig = euler_trig(s[6], s[7], s[8])
+    d = (float(disturbance[0]), float(disturbance[1]), float(disturbance[2]))
+    dxp = np.empty(PLANT.n_states)
+    plant_rates(
+        xp, trig, thrust_axis_trig(trig), f[0], f[1], f[2], f[3], params.to_array(), float(omega_sign), d, False,
+        False, dxp,
+    )  # fmt: skip
+    return np.concatenate([dxp[X.x : X.att0 + 3], dxp[X.p : X.r + 1]])

@@ -1,8 +1,8 @@
-"""Quadrotor physical parameters: thesis Table 4.1 plus the thrust coefficient k (SPEC 6.1).
+"""Quadrotor physical parameters: thesis Table 4.1 plus the thrust coefficient k (docs/model.md, Pinned defaults).
 
 Table 4.1's ``d = 7.5e-7`` is the rotor drag-torque coefficient ``c_d``
 (N·m·s²), not the length the mixer (4.15) needs; the yaw lever of the mixer is
-``d_y = c_d / k`` (SPEC section 1, chapter 4, and section 2). ``k`` is assumed
+``d_y = c_d / k`` (docs/errata.md, chapter 4; docs/model.md, Rotor mixer). ``k`` is assumed
 (``3.13e-5 N·s²``), so that ``d_y = 0.02396 m``.
 """
 
@@ -14,12 +14,41 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import ConfigError
+from ..sim.blocks import Block, Param, index
+
+#: The plant parameters (Table 4.1 plus k): name, unit, description, default (SI).
+PLANT_PARAMS: tuple[Param, ...] = (
+    Param("m", "kg", "mass", "Table 4.1", default=0.52, bound="positive"),
+    Param("g", "m/s^2", "gravitational acceleration", "(4.10)", default=9.8, bound="positive"),
+    Param("k_t", "N s/m", "translational drag coefficient (enters as k_t/m)", "(4.10)", default=0.95,
+          bound="nonnegative"),
+    Param("k_r", "N m s/rad", "rotational drag coefficient", "(4.14)", default=0.105, bound="nonnegative"),
+    Param("I_x", "kg m^2", "inertia about body x", "Table 4.1", default=0.0069, bound="positive"),
+    Param("I_y", "kg m^2", "inertia about body y", "Table 4.1", default=0.0069, bound="positive"),
+    Param("I_z", "kg m^2", "inertia about body z", "Table 4.1", default=0.0129, bound="positive"),
+    Param("l", "m", "arm length", "(4.15)", default=0.205, bound="positive"),
+    Param("I_R", "kg m^2", "propeller (rotor) inertia", "(4.14)", default=3.36e-5, bound="nonnegative"),
+    Param("k", "N s^2/rad^2", "rotor thrust coefficient in f_i = k Omega_i^2 (assumed)", "(4.14)",
+          default=3.13e-5, bound="positive"),
+    Param("c_d", "N m s^2/rad^2", "rotor drag-torque coefficient (Table 4.1's d)", "(4.15)", default=7.5e-7,
+          bound="positive"),
+)  # fmt: skip
 
 #: Order of the plant parameters in compiled parameter vectors.
-PLANT_PARAM_NAMES: tuple[str, ...] = ("m", "g", "k_t", "k_r", "I_x", "I_y", "I_z", "l", "I_R", "k", "c_d")
+PLANT_PARAM_NAMES: tuple[str, ...] = tuple(p.name for p in PLANT_PARAMS)
+#: Offset of each plant parameter in a plant parameter vector (true or nominal), for compiled code.
+PI = index("PlantParamIndex", ((p.name, p.size) for p in PLANT_PARAMS))
+N_PLANT = len(PLANT_PARAMS)
 
 #: Parameters that must be strictly positive.
-_POSITIVE = {"m", "g", "I_x", "I_y", "I_z", "l", "k", "c_d"}
+_POSITIVE = {p.name for p in PLANT_PARAMS if p.bound == "positive"}
+
+#: The parameters the controllers, the outer loop and the observers assume (the nominal model).
+NOMINAL = Block(
+    "nominal",
+    "plant parameters the controllers, the outer loop and the observers assume (docs/model.md, Quadrotor plant)",
+    params=PLANT_PARAMS,
+)
 
 
 class QuadrotorParams(NamedTuple):
@@ -35,7 +64,7 @@ class QuadrotorParams(NamedTuple):
         I_z: Inertia about body z, kg·m² (0.0129).
         l: Arm length, m (0.205).
         I_R: Propeller (rotor) inertia, kg·m² (3.36e-5).
-        k: Rotor thrust coefficient in ``f_i = k Ω_i²``, N·s²/rad² (assumed 3.13e-5, SPEC 6.1).
+        k: Rotor thrust coefficient in ``f_i = k Ω_i²``, N·s²/rad² (assumed 3.13e-5, docs/model.md, Pinned defaults).
         c_d: Rotor drag-torque coefficient, N·m·s²/rad² (Table 4.1's ``d`` = 7.5e-7).
 
     """
@@ -83,12 +112,3 @@ class QuadrotorParams(NamedTuple):
         """Parameters as a float64 vector in :data:`PLANT_PARAM_NAMES` order."""
         return np.array([float(getattr(self, n)) for n in PLANT_PARAM_NAMES], dtype=np.float64)
 
-
-def make_params(**values: float) -> QuadrotorParams:
-    """Construct and validate :class:`QuadrotorParams`; unknown names raise ConfigError."""
-    unknown = set(values) - set(PLANT_PARAM_NAMES)
-    if unknown:
-        raise ConfigError(
-            f"plant: unknown parameter(s) {', '.join(sorted(unknown))}; allowed: {', '.join(PLANT_PARAM_NAMES)}"
-        )
-    return QuadrotorParams(**{k: float(v) for k, v in values.items()}).validated()

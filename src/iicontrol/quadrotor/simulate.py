@@ -10,104 +10,129 @@ as one batch (one code path for B >= 1) and returns one
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from . import layout as L
 from ..errors import ConfigError
-from .config import QuadrotorConfig
-from ..sim.signals import signal_key
+from ..sim.blocks import Param, Quantity
 from ..sim.result import Result
+from ..sim.status import ExitStatus
 from ..sim.tableau import get_tableau
-from .model import quaternion_from_euler
-from .observers import luenberger_gains
-from .params import PLANT_PARAM_NAMES
+from .actuation import ACTUATION
+from .config import QuadrotorConfig
+from .controllers.registry import controller_row
+from .differentiator import DIFFERENTIATOR
+from .layout import (
+    ATT,
+    COLUMN_BLOCK,
+    COLUMNS,
+    LOG_SIZE,
+    METRIC_SIZE,
+    OPT_SIZE,
+    PARAM_SIZE,
+    POS,
+    RATE,
+    STATE_SIZE,
+    VEL,
+    C,
+    M,
+    O,
+    P,
+)
+from .limits import RUN
+from .model import PLANT, AttitudeModel, quaternion_from_euler
+from .observers import OBSERVER, ObserverKind, luenberger_gains
+from .params import NOMINAL, PLANT_PARAM_NAMES
+from .position import OUTER
+from .references import ATTITUDE_REFERENCE, REFERENCE, AttitudeReferenceKind, ReferenceKind
+from .sensor import SENSOR
+from .uncertainty import DISTURBANCE, UNCERTAINTY, DisturbanceKind, UncertaintyKind
 
-UNCERTAINTY_KEYS = np.array([signal_key(f"uncertainty.{n}") for n in PLANT_PARAM_NAMES], dtype=np.int64)
 _EMPTY_TABLE = np.zeros((1, 10))
 #: Largest time-series buffer one batch may allocate, bytes.
 MAX_TIMESERIES_BYTES = 4 * 2**30
 
 
+def _put(prm: np.ndarray, record: Sequence[Param], base: int, values: Mapping[str, Any] | object) -> None:
+    """Write a parameter record's values (a mapping, or an object with those attributes) at ``base``."""
+    offset = base
+    for p in record:
+        value = values[p.name] if isinstance(values, Mapping) else getattr(values, p.name)
+        if p.choices:
+            value = float(p.choices.index(value))
+        prm[offset : offset + p.size] = value
+        offset += p.size
+
+
+def _choice(kinds, name: str) -> int:
+    return int(kinds[name.upper().replace("-", "_")])
+
+
 def build_element(cfg: QuadrotorConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Return ``(x0, prm, opt)`` for one configuration (layout of :mod:`iicontrol.quadrotor.layout`)."""
-    prm = np.zeros(L.PARAM_SIZE)
-    opt = np.zeros(L.OPT_SIZE, dtype=np.int64)
-    S = L.PARAM_SLICES
+    """Return ``(x0, prm, opt)`` for one configuration (layout of :mod:`iicontrol.quadrotor.layout`).
+
+    Each block's parameter record is filled from the configuration field of the same name.
+    """
+    prm = np.zeros(PARAM_SIZE)
+    opt = np.zeros(OPT_SIZE, dtype=np.int64)
     true = cfg.plant.params()
-    prm[S["plant_true"]] = true.to_array()
     nominal = true._replace(**cfg.inner.nominal).validated()
-    prm[S["plant_nom"]] = nominal.to_array()
+    omega_sign = 1.0 if cfg.plant.omega_sign == "thesis" else -1.0
+    _put(prm, PLANT.params, P.plant, true._asdict() | {"omega_sign": omega_sign})
+    _put(prm, NOMINAL.params, P.nominal, nominal._asdict())
     inn = cfg.inner
-    for field, value in (
-        ("kp", cfg.outer.kp), ("kd", cfg.outer.kd), ("mu", inn.mu), ("gamma", inn.gamma),
-        ("Lambda", inn.Lambda), ("Gamma1", inn.Gamma1), ("Gamma2", inn.Gamma2), ("T", inn.T),
-        ("K_B", inn.K_B), ("K_F", inn.K_F), ("Gamma_eta", inn.Gamma_eta),
-        ("adapt_gamma_kr", inn.gamma_kr), ("adapt_gamma_d", inn.gamma_d), ("l1_a", inn.a), ("l1_K_eta", inn.K_eta),
-        ("l1_Gamma", inn.Gamma), ("l1_k", inn.k), ("l1_theta_max", inn.theta_max), ("l1_sigma_max", inn.sigma_max),
-        ("l1_eps", inn.eps), ("att_ref_offset", inn.att_offset), ("att_ref_amplitude", inn.att_amplitude),
-        ("att_ref_frequency", inn.att_frequency), ("att_ref_phase", inn.att_phase), ("att_ref_thrust", inn.att_thrust),
-        ("omega_iterations", inn.omega_iterations), ("omega_tolerance", inn.omega_tolerance),
-    ):  # fmt: skip
-        prm[S[field]] = value
+    row = controller_row(inn.controller)
+    _put(prm, row.gains, P.controller, inn)
+    _put(prm, DIFFERENTIATOR.params, P.differentiator, inn)
+    _put(prm, ATTITUDE_REFERENCE.params, P.attitude_reference, inn)
+    _put(prm, ACTUATION.params, P.actuation, inn)
+    _put(prm, OUTER.params, P.outer, cfg.outer)
     obs = cfg.observer
     k_t_obs = nominal.k_t if obs.k_t is None else obs.k_t
-    kappa_obs = k_t_obs / nominal.m
-    prm[S["obs_lambda"]] = obs.lambda_
-    l1, l2 = luenberger_gains(obs.poles[0], obs.poles[1], kappa_obs)
-    prm[S["obs_l1"]] = l1
-    prm[S["obs_l2"]] = l2
-    prm[S["obs_k_t"]] = k_t_obs
-    sen = cfg.sensor
-    prm[S["sensor_sigma_pos"]] = sen.position_sigma
-    prm[S["sensor_sigma_att"]] = sen.attitude_sigma
-    prm[S["sensor_sigma_rate"]] = sen.body_rate_sigma
-    prm[S["sensor_rate"]] = sen.rate
-    ref = cfg.reference
-    prm[S["ref_radius"]] = ref.radius
-    prm[S["ref_omega"]] = ref.omega
-    prm[S["ref_climb"]] = ref.climb_rate
-    prm[S["ref_yaw"]] = ref.yaw
-    prm[S["ref_center"]] = ref.center
-    prm[S["ref_setpoint"]] = ref.position
+    l1, l2 = luenberger_gains(obs.poles[0], obs.poles[1], k_t_obs / nominal.m)
+    _put(prm, OBSERVER.params, P.observer, {"lambda_": obs.lambda_, "l1": l1, "l2": l2, "k_t": k_t_obs})
+    _put(prm, SENSOR.params, P.sensor, cfg.sensor)
+    _put(prm, REFERENCE.params, P.reference, cfg.reference)
+    lu = UNCERTAINTY.param_offsets()
     idx = {n: i for i, n in enumerate(PLANT_PARAM_NAMES)}
     for name, unc in cfg.uncertainty.items():
         j = idx[name]
-        opt[L.OPT_UNC_KIND + j] = L.UNCERTAINTY_KINDS[unc.kind]
-        prm[L.P["unc_amplitude"] + j] = unc.amplitude
-        prm[L.P["unc_frequency"] + j] = unc.frequency
-        prm[L.P["unc_phase"] + j] = unc.phase
-        prm[L.P["unc_relative"] + j] = 1.0 if unc.relative else 0.0
-        prm[L.P["unc_interval"] + j] = unc.interval
-        prm[L.P["unc_tau"] + j] = unc.tau
+        opt[O.uncertainty_kind + j] = _choice(UncertaintyKind, unc.kind)
+        base = P.uncertainty + j
+        prm[base + lu.amplitude] = unc.amplitude
+        prm[base + lu.frequency] = unc.frequency
+        prm[base + lu.phase] = unc.phase
+        prm[base + lu.relative] = 1.0 if unc.relative else 0.0
+        prm[base + lu.interval] = unc.interval
+        prm[base + lu.tau] = unc.tau
     dist = cfg.disturbance
-    opt[L.OPT_DISTURBANCE] = L.DISTURBANCES[dist.kind]
-    prm[S["dist_bound"]] = dist.bound
-    prm[S["dist_hold"]] = dist.hold
-    prm[S["dist_offset"]] = dist.offset if dist.kind == "constant" else [0.0, 0.0, 0.0]
-    prm[S["omega_sign"]] = 1.0 if cfg.plant.omega_sign == "thesis" else -1.0
-    prm[S["limit_theta"]] = math.radians(cfg.limits.theta_deg)
-    prm[S["limit_pos_err"]] = cfg.limits.position_error
-    prm[S["limit_rotor_force"]] = cfg.limits.rotor_force
-    prm[S["duration"]] = cfg.sim.duration
-    opt[L.OPT_CONTROLLER] = L.CONTROLLERS[inn.controller]
-    opt[L.OPT_OBSERVER] = L.OBSERVERS[obs.kind]
-    opt[L.OPT_REFERENCE] = L.REFERENCES[ref.kind]
-    opt[L.OPT_ATT_REF] = L.ATTITUDE_REFERENCES[inn.attitude_reference]
-    opt[L.OPT_ATT_MODEL] = L.ATTITUDE_MODELS[cfg.plant.attitude]
-    opt[L.OPT_SEED] = cfg.sim.seed
-    opt[L.OPT_TARGET] = 1 if inn.target == "rate" else 0
-    x0 = np.zeros(L.STATE_SIZE)
+    offset = dist.offset if dist.kind == "constant" else [0.0, 0.0, 0.0]
+    _put(prm, DISTURBANCE.params, P.disturbance, {"bound": dist.bound, "hold": dist.hold, "offset": offset})
+    lim = cfg.limits
+    run = {
+        "duration": cfg.sim.duration, "limit_theta": math.radians(lim.theta_deg),
+        "limit_position_error": lim.position_error, "limit_rotor_force": lim.rotor_force,
+    }  # fmt: skip
+    _put(prm, RUN.params, P.run, run)
+    opt[O.controller] = row.code
+    opt[O.observer] = _choice(ObserverKind, obs.kind)
+    opt[O.reference] = _choice(ReferenceKind, cfg.reference.kind)
+    opt[O.attitude_reference] = _choice(AttitudeReferenceKind, inn.attitude_reference)
+    opt[O.attitude_model] = _choice(AttitudeModel, cfg.plant.attitude)
+    opt[O.disturbance] = _choice(DisturbanceKind, dist.kind)
+    opt[O.seed] = cfg.sim.seed
+    x0 = np.zeros(STATE_SIZE)
     ini = cfg.initial
-    x0[L.POS : L.POS + 3] = ini.position
-    x0[L.VEL : L.VEL + 3] = ini.velocity
+    x0[POS : POS + 3] = ini.position
+    x0[VEL : VEL + 3] = ini.velocity
     if cfg.plant.attitude == "quaternion":
-        x0[L.ATT : L.ATT + 4] = quaternion_from_euler(*ini.attitude)
+        x0[ATT : ATT + 4] = quaternion_from_euler(*ini.attitude)
     else:
-        x0[L.ATT : L.ATT + 3] = ini.attitude
-    x0[L.RATE : L.RATE + 3] = ini.body_rates
+        x0[ATT : ATT + 3] = ini.attitude
+    x0[RATE : RATE + 3] = ini.body_rates
     return x0, prm, opt
 
 
@@ -166,20 +191,20 @@ def run_kernel(
     if abs(n_steps * first.dt - first.duration) > 1e-9 * max(1.0, first.duration):
         raise ConfigError(f"sim.dt: duration {first.duration} is not a whole number of steps of {first.dt}")
     keep = first.keep_timeseries if keep_timeseries is None else keep_timeseries
-    if keep is None:  # SPEC 6.14: large batches keep metrics only unless asked
+    if keep is None:  # large batches keep metrics only unless asked (docs/model.md, Run directories)
         keep = len(configs) <= 100
     n_save = n_steps // first.save_every + 1 if keep else 0
-    need = len(configs) * n_save * L.LOG_SIZE * 8
+    need = len(configs) * n_save * LOG_SIZE * 8
     if need > MAX_TIMESERIES_BYTES:
         raise ConfigError(
             f"sim.save_every: keeping {n_save} rows x {len(configs)} elements needs {need / 2**30:.1f} GiB "
             f"(limit {MAX_TIMESERIES_BYTES / 2**30:.0f} GiB); raise sim.save_every or set sim.keep_timeseries = false"
         )
-    TS = np.zeros((len(configs), n_save, L.LOG_SIZE))
-    MET = np.zeros((len(configs), L.METRIC_SIZE))
+    TS = np.zeros((len(configs), n_save, LOG_SIZE))
+    MET = np.zeros((len(configs), METRIC_SIZE))
     tab = get_tableau(first.integrator)
     if table is not None:
-        OPT[:, L.OPT_REFERENCE] = 2
+        OPT[:, O.reference] = ReferenceKind.TABLE
         ref_table = np.ascontiguousarray(table, dtype=np.float64)
     else:
         ref_table = _EMPTY_TABLE
@@ -191,7 +216,7 @@ def run_kernel(
     start = time.perf_counter()
     try:
         runner(
-            X0, PRM, OPT, UNCERTAINTY_KEYS, ref_table, 0.5 * first.dt, first.dt, n_steps, tab.a, tab.b, tab.c,
+            X0, PRM, OPT, ref_table, 0.5 * first.dt, first.dt, n_steps, tab.a, tab.b, tab.c,
             first.control == "sampled", first.save_every, TS, MET,
         )  # fmt: skip
     finally:
@@ -199,64 +224,92 @@ def run_kernel(
     return BatchOutput(TS, MET, time.perf_counter() - start)
 
 
+#: The metrics of one element (docs/model.md, Quadrotor metrics); absent where not applicable.
+METRICS: tuple[Quantity, ...] = (
+    Quantity("status", "-", "ok, or diverged (docs/model.md, Exit status)"),
+    Quantity("diverged_at", "s", "time of divergence (None when ok)"),
+    Quantity("diverged_reason", "-", "exit-status message (None when ok)"),
+    Quantity("t_end", "s", "time of the last step point"),
+    Quantity("pos_err_rms", "m", "RMS position error |η1d − η1| over [0, t_end]"),
+    Quantity("att_err_rms", "rad", "RMS attitude error |η2d − η2| over [0, t_end]"),
+    Quantity("pos_err_rms_after_10", "m", "RMS position error over [10 s, t_end]"),
+    Quantity("pos_err_max_20_30", "m", "largest position error over [20 s, 30 s]"),
+    Quantity("pos_err_max", "m", "largest position error"),
+    Quantity("att_err_max", "rad", "largest attitude error"),
+    Quantity("pos_err_max_last_10", "m", "largest position error over the last 10 s"),
+    Quantity("att_err_max_last_10", "rad", "largest attitude error over the last 10 s"),
+    Quantity("effort_tau", "N^2 m^2 s", "∫ |τ|² dt"),
+    Quantity("effort_thrust", "N^2 s", "∫ u_T² dt"),
+    Quantity("tv_tau", "N m", "total variation of the applied torque"),
+    Quantity("rotor_force_min", "N", "smallest commanded rotor force"),
+    Quantity("rotor_force_max", "N", "largest commanded rotor force"),
+    Quantity("clipped_steps", "-", "step points with a clipped rotor force"),
+    Quantity("vel_est_err_mean", "m/s", "mean velocity-estimate error per axis over t >= 5 s (with an observer)"),
+    Quantity("vel_est_err_std", "m/s", "standard deviation of the velocity-estimate error per axis"),
+    Quantity("vel_est_err_rms", "m/s", "RMS velocity-estimate error per axis"),
+    Quantity("stable", "-", "ok and the position error stays below 0.5 m over the last 10 s"),
+)
+
+
 def metrics_from_row(met: np.ndarray, cfg: QuadrotorConfig) -> dict:
-    """SPEC 6.9 metrics of one element from its in-loop accumulators (absent where not applicable)."""
-    M = L.M
-    code = int(met[M["status"]])
-    t_end = float(met[M["t_end"]])
+    """Metrics of one element from its in-loop accumulators (:data:`METRICS`; absent where not applicable)."""
+    code = ExitStatus(int(met[M.status]))
+    t_end = float(met[M.t_end])
     out: dict = {
-        "status": "ok" if code == 0 else "diverged",
-        "diverged_at": None if code == 0 else float(met[M["diverged_at"]]),
-        "diverged_reason": L.STATUS_REASONS[code],
+        "status": "ok" if code == ExitStatus.OK else "diverged",
+        "diverged_at": None if code == ExitStatus.OK else float(met[M.diverged_at]),
+        "diverged_reason": code.message,
         "t_end": t_end,
     }
     if t_end > 0:
-        out["pos_err_rms"] = math.sqrt(met[M["pos_err_sq_int"]] / t_end)
-        out["att_err_rms"] = math.sqrt(met[M["att_err_sq_int"]] / t_end)
+        out["pos_err_rms"] = math.sqrt(met[M.pos_err_sq_int] / t_end)
+        out["att_err_rms"] = math.sqrt(met[M.att_err_sq_int] / t_end)
     if t_end > 10.0:
-        out["pos_err_rms_after_10"] = math.sqrt(met[M["pos_err_sq_int_after_10"]] / (t_end - 10.0))
-    if met[M["pos_err_max_20_30"]] >= 0 and code == 0 and cfg.sim.duration >= 30.0 - 1e-9:
-        out["pos_err_max_20_30"] = float(met[M["pos_err_max_20_30"]])
-    out["pos_err_max"] = float(met[M["pos_err_max"]])
-    out["att_err_max"] = float(met[M["att_err_max"]])
-    out["pos_err_max_last_10"] = float(met[M["pos_err_max_last_10"]])
-    out["att_err_max_last_10"] = float(met[M["att_err_max_last_10"]])
-    out["effort_tau"] = float(met[M["effort_tau"]])
-    out["effort_thrust"] = float(met[M["effort_thrust"]])
-    out["tv_tau"] = float(met[M["tv_tau"]])
-    out["rotor_force_min"] = float(met[M["rotor_force_min"]])
-    out["rotor_force_max"] = float(met[M["rotor_force_max"]])
-    out["clipped_steps"] = int(met[M["clipped_steps"]])
-    if cfg.observer.kind != "none" and met[M["vel_n"]] > 1:
-        mean = [float(met[M["vel_mean_x"] + a]) for a in range(3)]
-        var = [float(met[M["vel_m2_x"] + a] / met[M["vel_n"]]) for a in range(3)]
+        out["pos_err_rms_after_10"] = math.sqrt(met[M.pos_err_sq_int_after_10] / (t_end - 10.0))
+    if met[M.pos_err_max_20_30] >= 0 and code == ExitStatus.OK and cfg.sim.duration >= 30.0 - 1e-9:
+        out["pos_err_max_20_30"] = float(met[M.pos_err_max_20_30])
+    for name in ("pos_err_max", "att_err_max", "pos_err_max_last_10", "att_err_max_last_10", "effort_tau",
+                 "effort_thrust", "tv_tau", "rotor_force_min", "rotor_force_max"):  # fmt: skip
+        out[name] = float(met[getattr(M, name)])
+    out["clipped_steps"] = int(met[M.clipped_steps])
+    if cfg.observer.kind != "none" and met[M.vel_n] > 1:
+        mean = [float(met[M.vel_mean_x + a]) for a in range(3)]
+        var = [float(met[M.vel_m2_x + a] / met[M.vel_n]) for a in range(3)]
         out["vel_est_err_mean"] = mean
         out["vel_est_err_std"] = [math.sqrt(v) for v in var]
         out["vel_est_err_rms"] = [math.sqrt(mu * mu + v) for mu, v in zip(mean, var, strict=True)]
-    out["stable"] = bool(code == 0 and met[M["pos_err_max_last_10"]] < 0.5)
+    out["stable"] = bool(code == ExitStatus.OK and met[M.pos_err_max_last_10] < 0.5)
     return out
 
 
 def columns_from_rows(rows: np.ndarray, cfg: QuadrotorConfig) -> dict[str, np.ndarray]:
-    """Named time-series columns of one element (controller slots renamed, unused ones dropped)."""
+    """Named time-series columns of one element (controller slots renamed, unused ones dropped).
+
+    Observer and sensor columns appear with an observer, disturbance columns with a
+    disturbance, true-parameter columns for the uncertain parameters; ``u3_prime`` (the outer
+    block's log, kept for the divergence rule) does not appear.
+    """
+    row = controller_row(cfg.inner.controller)
+    shown_block = {
+        "observer": cfg.observer.kind != "none",
+        "sensor": cfg.observer.kind != "none",
+        "disturbance": cfg.disturbance.kind != "none",
+        "outer": False,
+    }
+    uncertain = {f"{n}_true" for n, u in cfg.uncertainty.items() if u.kind != "none"}
     cols: dict[str, np.ndarray] = {}
-    ctrl = cfg.inner.controller
-    observer = cfg.observer.kind != "none"
-    for i, name in enumerate(L.BASE_COLUMNS):
-        if not observer and (name.endswith("_hat") or name.endswith("_meas")):
+    for i, name in enumerate(COLUMNS):
+        block = COLUMN_BLOCK[name]
+        if block == "controller":
+            if name == "ctrl0":
+                for s, slot in enumerate(row.log_names):
+                    cols[slot] = rows[:, C.ctrl0 + s].copy()
             continue
-        if cfg.disturbance.kind == "none" and name in ("d_p", "d_q", "d_r"):
+        if not shown_block.get(block, True) or (block == "uncertainty" and name not in uncertain):
             continue
         cols[name] = rows[:, i].copy()
-    for i, name in enumerate(L.CONTROLLER_LOG_NAMES.get(ctrl, ())):
-        cols[name] = rows[:, L.L_CTRL + i].copy()
-    for j, name in enumerate(PLANT_PARAM_NAMES):
-        if name in cfg.uncertainty and cfg.uncertainty[name].kind != "none":
-            cols[f"{name}_true"] = rows[:, L.L_TRUE + j].copy()
-    if ctrl == "ii-adaptive":  # the per-axis drag estimates all estimate the plant's k_r
-        for axis in ("p", "q", "r"):
-            cols[f"k_r_{axis}_true"] = rows[:, L.L_TRUE + PLANT_PARAM_NAMES.index("k_r")].copy()
-    cols["clipped"] = rows[:, L.C["clipped"]].copy()
+    for new, source in row.true_columns:  # e.g. the per-axis drag estimates all estimate the plant's k_r
+        cols[new] = rows[:, getattr(C, source)].copy()
     return cols
 
 
@@ -272,7 +325,7 @@ def simulate(
     names = list(names) if names is not None else [c.scenario.name for c in configs]
     results = []
     for b, cfg in enumerate(configs):
-        rows = int(out.metrics[b, L.M["rows"]])
+        rows = int(out.metrics[b, M.rows])
         cols = columns_from_rows(out.timeseries[b, :rows], cfg) if out.timeseries.shape[1] else {}
         metrics = metrics_from_row(out.metrics[b], cfg)
         results.append(Result(name=names[b], config=cfg.to_dict(), columns=cols, metrics=metrics))

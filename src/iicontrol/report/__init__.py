@@ -1,10 +1,10 @@
-"""The reproduction report: one self-contained HTML file (issue 7 item 2).
+"""The reproduction report: one self-contained HTML file.
 
 - :func:`build_report` (:mod:`.builder`): ``out/report.html`` from an output tree;
 - :mod:`.claims`: each thesis claim beside our measurement (confirmed / refuted /
   depends on tuning);
 - :mod:`.summary`: ``out/summary.csv`` and ``out/summary.md``;
-- :mod:`.collect`: reading the run directories (SPEC 6.14);
+- :mod:`.collect`: reading the run directories (docs/model.md, Run directories);
 - :mod:`.sensitivity`, :mod:`.trajectory`, :mod:`.markdown`, :mod:`.provenance`, :mod:`.html`.
 
 Heavy libraries (pandas, plotly) are imported only while a report is built.

@@ -1,4 +1,4 @@
-"""Build ``out/report.html`` from a reproduction's output tree (issue 7 item 2).
+"""Build ``out/report.html`` from a reproduction's output tree.
 
 Sections (``id`` in brackets, in order):
 
@@ -11,7 +11,8 @@ Sections (``id`` in brackets, in order):
    embedded), and for quadrotor scenarios an interactive 3D view (plotly, inline,
    when installed and the browser has WebGL);
 4. sensitivity (``sensitivity``): the assumed constants ``k`` and ``C_f`` reading;
-5. errata (``errata``): ``docs/errata.md`` rendered, or the summary of SPEC section 0;
+5. errata (``errata``): ``docs/errata.md`` rendered, its links to the other documents of
+   ``docs/`` written out as references, or a built-in summary of it;
 6. provenance (``provenance``): package version, git commit, machine, library
    versions, and the seed, step and integrator of every run.
 
@@ -30,7 +31,7 @@ from ..io import atomic_file
 from . import html as h
 from .claims import ClaimResult, TuningResult, evaluate_claims, fmt_number
 from .collect import ScenarioOutput, collect_outputs, read_json, read_table
-from .markdown import markdown_to_html
+from .markdown import cite_relative_links, markdown_to_html
 from .provenance import collect_provenance
 from .sensitivity import SensitivityTable, cf_sensitivity, k_sensitivity
 from .summary import MD_METRICS, read_summary_csv, summary_rows
@@ -41,12 +42,12 @@ CHAPTERS: dict[int, str] = {
     7: "Adaptive attitude control of the quadrotor: I&I adaptive vs L1",
     8: "Directional drilling (EFFSZM): I&I adaptive vs L1",
 }
-"""Thesis chapters covered by SPEC section 5, with their report headings."""
+"""Thesis chapters with shipped scenarios, with their report headings."""
 
 TABLE_ROWS = 40
 """Rows of a scenario's ``table.parquet`` shown in its block."""
 
-SPEC_ERRATA = (
+BUILTIN_ERRATA = (
     ("(4.5)", "Entry (3,2) of the Euler-rate matrix J2 is sφ/cθ, not cφ/cθ."),
     (
         "Table 4.1 / (4.15)",
@@ -65,7 +66,7 @@ SPEC_ERRATA = (
     ),
     ("(5.10)–(5.18)", "The literal I&I loop never feeds back the attitude: permanent ≈0.05 rad offsets."),
 )
-"""Fallback errata list (SPEC section 0) when ``docs/errata.md`` is not available."""
+"""Fallback errata list when ``docs/errata.md`` is not available."""
 
 
 def default_errata_path() -> Path | None:
@@ -341,10 +342,9 @@ def _sensitivity(outputs: Sequence[ScenarioOutput]) -> str:
     return (
         '<section class="part" id="sensitivity"><h2>Sensitivity to the assumed constants</h2>'
         '<p class="note">The thesis gives neither the rotor thrust coefficient <code>k</code> '
-        "(assumed 3.13e-5 N s², "
-        "SPEC 6.1) nor a dimensionally consistent <code>C_f</code> (reading B, regularised, by "
-        "default; reading A, "
-        "literal, singular at K_anis = 1.7656; SPEC 6.8).</p>"
+        "(assumed 3.13e-5 N s², docs/model.md, Rotor mixer) nor a dimensionally consistent "
+        "<code>C_f</code> (reading B, regularised, by default; reading A, literal, singular at "
+        "K_anis = 1.7656; docs/model.md, Readings of the flex coefficient).</p>"
         f'<h3 id="sensitivity-k">Thrust coefficient k</h3>{k}<h3 id="sensitivity-cf">C_f '
         f"reading</h3>{cf}</section>"
     )
@@ -352,11 +352,20 @@ def _sensitivity(outputs: Sequence[ScenarioOutput]) -> str:
 
 def _errata(errata: Path | None) -> str:
     if errata is not None and errata.is_file():
-        body = markdown_to_html(errata.read_text(encoding="utf-8"), heading_offset=2)
-        source = f'<p class="note">From <code>{h.esc(errata.name)}</code>.</p>'
+        folder = errata.resolve().parent
+        text = cite_relative_links(errata.read_text(encoding="utf-8"), folder, folder.name)
+        body = markdown_to_html(text, heading_offset=2)
+        name = f"{folder.name}/{errata.name}"
+        source = (
+            f'<p class="note">From <code>{h.esc(name)}</code> of the iicontrol repository; the files it '
+            f"refers to are in the same folder (<code>{h.esc(folder.name)}/</code>).</p>"
+        )
     else:
-        body = h.table(["where", "correction"], [list(r) for r in SPEC_ERRATA])
-        source = '<p class="note">docs/errata.md was not found; the issues of SPEC section 0 are listed.</p>'
+        body = h.table(["where", "correction"], [list(r) for r in BUILTIN_ERRATA])
+        source = (
+            '<p class="note">docs/errata.md was not found; its main entries are listed '
+            "(the equations as implemented are in docs/model.md of the iicontrol repository).</p>"
+        )
     return f'<section class="part errata" id="errata"><h2>Errata we corrected</h2>{source}{body}</section>'
 
 
@@ -435,7 +444,7 @@ def build_report(
     commit = prov.get("git_commit") or collect_provenance().get("git_commit")
     subtitle = h.esc(
         f"{len(outputs)} scenario outputs under {out.resolve()} · commit {commit} · "
-        "corrected equations of SPEC.md; thesis figure numbers in each scenario"
+        "corrected equations of docs/model.md; thesis figure numbers in each scenario"
     )
     nav = [("overview", "Overview"), ("claims", "Claims")]
     nav += [(f"chapter-{c}", f"Chapter {c}") for c in CHAPTERS]

@@ -1,6 +1,6 @@
 """The claims table: each thesis claim beside our measurement, with the numbers and the runs.
 
-Verdicts (issue 7, SPEC section 5):
+Verdicts:
 
 - an **ordering** claim ("A beats B on metric m") is *confirmed* when the claimed
   ordering holds at the thesis's tuning and at the matched tuning, *refuted* when
@@ -47,10 +47,9 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from .claim_types import TIE_RTOL, Claim, Ref
 from .collect import ScenarioOutput
-
-Ref = tuple[str, str]
-"""(scenario, variant)."""
+from .thesis_claims import builtin_claims
 
 VERDICTS = (
     "confirmed",
@@ -61,67 +60,6 @@ VERDICTS = (
     "not comparable",
     "not run",
 )
-
-TIE_RTOL = 0.01
-"""Two values within this relative difference are a tie: neither side is better (1 %)."""
-
-
-@dataclass(frozen=True)
-class Tuning:
-    """One tuning of an ordering claim: candidate runs for each side (the first that exists is used)."""
-
-    label: str
-    claimed: tuple[Ref, ...]
-    versus: tuple[Ref, ...]
-
-
-@dataclass(frozen=True)
-class Claim:
-    """A thesis claim and how to measure it.
-
-    Attributes:
-        id: Stable identifier.
-        text: The claim, in the thesis's words (shortened).
-        thesis: Where the thesis makes it (section, figures).
-        metric: SPEC 6.9 metric key compared.
-        kind: ``ordering``, ``bound`` or ``stability``.
-        better: ``lower`` or ``higher`` (ordering claims).
-        tunings: Thesis tuning first, then the matched tuning (ordering, stability).
-        runs: Runs that must satisfy the bound (bound claims); each entry lists candidate
-            names of one run (the first that exists is used).
-        bound: Upper bound on the metric (bound claims).
-        aggregate: For list-valued metrics (per axis): ``mean`` or ``maxabs``.
-        null_value: Value of a metric present as ``null`` (e.g. ``inf`` for "no instability
-            found up to the largest amplitude tried"); None: null means not available.
-        rtol: Relative difference below which two values tie (ordering claims).
-        note: How we read the claim (bounds, metric choice).
-        replaced_by: Ids of runner-written claims (``summary.json["claims"]``) that measure the
-            same thing more completely and take this claim's place when present.
-
-    """
-
-    id: str
-    text: str
-    thesis: str
-    metric: str
-    kind: str = "ordering"
-    better: str = "lower"
-    tunings: tuple[Tuning, ...] = ()
-    runs: tuple[tuple[Ref, ...], ...] = ()
-    bound: float | None = None
-    aggregate: str = "mean"
-    null_value: float | None = None
-    rtol: float = TIE_RTOL
-    note: str = ""
-    replaced_by: tuple[str, ...] = ()
-
-    def scenarios(self) -> set[str]:
-        """Return the scenarios of this claim's bound runs and thesis-tuning runs (not the matched ones)."""
-        refs = [ref for group in self.runs for ref in group]
-        for t in self.tunings[:1]:
-            refs += list(t.claimed) + list(t.versus)
-        return {scn for scn, _ in refs}
-
 
 @dataclass
 class Measured:
@@ -517,8 +455,6 @@ def evaluate_claims(
     results: list[ClaimResult] = []
     placed: set[str] = set()
     if claims is None:
-        from .thesis_claims import builtin_claims
-
         claims = builtin_claims()
     for claim in claims:
         replacement = next((by_id[i] for i in (claim.id, *claim.replaced_by) if i in by_id), None)

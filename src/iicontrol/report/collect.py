@@ -1,4 +1,4 @@
-"""Read a reproduction's output tree (SPEC 6.14) into plain data for the report.
+"""Read a reproduction's output tree (docs/model.md, Run directories) into plain data for the report.
 
 A scenario directory is any child of ``out/`` holding ``summary.json`` or
 ``table.parquet``. From it the report takes:
@@ -11,7 +11,7 @@ A scenario directory is any child of ``out/`` holding ``summary.json`` or
 - ``figures/*.png`` (the scenario's comparison figure set) and ``table.parquet``.
 
 Nothing read here is evaluated or unpickled: JSON, TOML, Parquet, CSV and
-MAT files only (DESIGN principle 5).
+MAT files only (docs/design.md, Scenarios and runners).
 """
 
 from __future__ import annotations
@@ -129,7 +129,7 @@ def _scenario_meta(name: str, configs: dict[str, dict[str, Any]]) -> dict[str, A
 def variants_by_run(variants: Any) -> dict[str, dict[str, Any]]:
     """``summary["variants"]`` as run name -> metrics.
 
-    SPEC 6.14 writes one entry per variant (``{"ii": {"status": "ok", ...}}``); a table
+    A scenario writes one entry per variant (``{"ii": {"status": "ok", ...}}``); a table
     runner may write it column-wise (``{"status": {"run 1": "ok", ...}, "b": {...}}``,
     pandas' ``to_dict()``), recognised by a ``status`` entry that is itself a mapping,
     and transposed here.

@@ -6,6 +6,8 @@ with a ``|---|`` separator row, fenced code blocks, block quotes, horizontal
 rules, and inline code, bold, italic and links. Everything is HTML-escaped
 first, so the output can never carry markup from the source; link targets are
 kept only for ``http(s)``, ``mailto`` and relative/fragment addresses.
+:func:`cite_relative_links` turns links to the files beside a document into plain
+references before the document is embedded alone in a page.
 
 This avoids a dependency (``markdown``) for one section of one file.
 """
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import html
 import re
+from pathlib import Path
 
 _HEADING = re.compile(r"^(#{1,6})\s+(.*?)\s*#*\s*$")
 _ULIST = re.compile(r"^(\s*)[-*+]\s+(.*)$")
@@ -22,6 +25,67 @@ _TABLE_SEP = re.compile(r"^\s*\|?\s*:?-{2,}:?\s*(\|\s*:?-{2,}:?\s*)*\|?\s*$")
 _FENCE = re.compile(r"^\s*(```|~~~)")
 _RULE = re.compile(r"^\s*([-*_])(\s*\1){2,}\s*$")
 _SAFE_HREF = re.compile(r"^(https?://|mailto:|#|\.{0,2}/|[\w.-]+(/|\.|#|$))", re.IGNORECASE)
+_LINK = re.compile(r"\[([^\]]+)\]\(([^)\s]+)\)")
+_SCHEME = re.compile(r"^[a-z][a-z0-9+.-]*:", re.IGNORECASE)
+_CODE_SPAN = re.compile(r"(`[^`\n]+`)")
+
+
+def github_anchor(title: str) -> str:
+    """Return the anchor GitHub gives a heading: lower case, punctuation dropped, spaces as hyphens."""
+    return re.sub(r"[^\w\- ]", "", title.strip().lower()).replace(" ", "-")
+
+
+def _heading_titles(path: Path) -> dict[str, str]:
+    """Map the GitHub anchor of every heading of the Markdown file ``path`` to its title (empty if unreadable)."""
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except OSError:
+        return {}
+    titles: dict[str, str] = {}
+    for line in lines:
+        heading = _HEADING.match(line)
+        if heading:
+            titles.setdefault(github_anchor(heading.group(2)), heading.group(2))
+    return titles
+
+
+def cite_relative_links(text: str, folder: Path, shown_as: str) -> str:
+    """Replace the links of Markdown ``text`` to files beside it by plain references.
+
+    A page that embeds one document alone cannot follow its links to the other files of
+    its folder. Each such link ``[label](model.md#anchor)`` becomes
+    ``label (`docs/model.md`, Section title)``, the title read from the target's
+    headings (the anchor when the file or heading is missing); a label that only names
+    the file becomes the reference itself. Absolute (``https:``, ``mailto:``) and
+    in-page (``#...``) links, and anything inside code spans, are kept.
+
+    Args:
+        text: Markdown source.
+        folder: Folder of the document, where its relative links point.
+        shown_as: How the folder is named in the references (e.g. ``docs``).
+
+    Returns:
+        The Markdown source with relative links written out.
+
+    """
+    titles: dict[str, dict[str, str]] = {}
+
+    def cite(match: re.Match[str]) -> str:
+        label, href = match.group(1), match.group(2)
+        if _SCHEME.match(href) or href.startswith("#"):
+            return match.group(0)
+        target, _, anchor = href.partition("#")
+        reference = f"`{shown_as}/{target}`" if shown_as else f"`{target}`"
+        if anchor:
+            if target not in titles:
+                titles[target] = _heading_titles(folder / target)
+            reference += f", {titles[target].get(anchor, '#' + anchor)}"
+        if label.strip("`") in (target, Path(target).name):
+            return reference
+        return f"{label} ({reference})"
+
+    parts = _CODE_SPAN.split(text)
+    return "".join(part if i % 2 else _LINK.sub(cite, part) for i, part in enumerate(parts))
 
 
 def _inline(text: str) -> str:

@@ -18,13 +18,13 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from ..version import __version__
+
 _SOURCE_DIR = Path(__file__).resolve().parent.parent
 
 
 def package_version() -> str:
     """Version of the iicontrol package (``iicontrol.__version__``)."""
-    from .. import __version__
-
     return str(__version__)
 
 

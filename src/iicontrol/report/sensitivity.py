@@ -1,12 +1,12 @@
 """Sensitivity of the results to the two assumed constants: the thrust coefficient ``k``, the ``C_f`` reading.
 
-Neither constant is given by the thesis (SPEC section 0 items 2 and 10, decisions
-6.1 and 6.8), so the report shows how much the conclusions move with them:
+Neither constant is given by the thesis (docs/errata.md), so the report shows how much
+the conclusions move with them:
 
-- ``k`` (SPEC 6.1, assumed 3.13e-5 N s²): from a k-sensitivity scenario
+- ``k`` (assumed 3.13e-5 N s²): from a k-sensitivity scenario
   (a directory whose name contains ``k-sensitivity``, e.g. ``ch5-k-sensitivity``),
   or any ``table.parquet`` with a ``k`` / ``plant.k`` column;
-- ``C_f`` (SPEC 6.8, reading B ``regularized`` by default, reading A ``literal``):
+- ``C_f`` ((8.1), reading B ``regularized`` by default, reading A ``literal``):
   from a C_f scenario (a name containing ``cf``), any table with a ``cf_formula``
   column, or else the chapter 8 runs themselves grouped by their ``plant.cf_formula``.
 
@@ -96,7 +96,7 @@ def _table_with(
 
 
 def k_sensitivity(outputs: Sequence[ScenarioOutput]) -> list[SensitivityTable]:
-    """Tables showing the results against the thrust coefficient ``k`` (SPEC 6.1)."""
+    """Tables showing the results against the thrust coefficient ``k`` (assumed; the thesis gives none)."""
     named = [o for o in outputs if "k-sensitivity" in o.name or "k_sensitivity" in o.name]
     return _sensitivity_tables(outputs, named, ("k", "plant.k"), "Thrust coefficient k", "plant.k")
 
@@ -117,7 +117,7 @@ def _sensitivity_tables(
 
 
 def cf_sensitivity(outputs: Sequence[ScenarioOutput]) -> list[SensitivityTable]:
-    """Tables showing the drilling results under the two ``C_f`` readings (SPEC 6.8)."""
+    """Tables showing the drilling results under the two ``C_f`` readings of (8.1)."""
     named = [o for o in outputs if o.chapter in (8, None) and "cf" in o.name.replace("case", "")]
     tables = _sensitivity_tables(
         outputs, named, ("cf_formula", "plant.cf_formula"), "C_f reading", "plant.cf_formula"

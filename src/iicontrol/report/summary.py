@@ -1,8 +1,8 @@
 """``out/summary.csv`` and ``out/summary.md``: one row per run (scenario, variant, status, key metrics).
 
 Columns: ``scenario, chapter, variant, status, diverged_at, diverged_reason``, the
-SPEC 6.9 key metrics present in any row (in the order of
-:data:`iicontrol.scenarios.runners.KEY_METRICS`; per-axis lists JSON-encoded),
+key metrics present in any row (in the order of :data:`KEY_METRICS`; per-axis lists
+JSON-encoded),
 then ``details`` (the row's other scalar entries as JSON, e.g. a stability map's
 counts), ``wall_s`` (wall time of the whole scenario, seconds, repeated on each of
 its rows; for a reused run, the time of the run that produced it), ``cached``
@@ -23,6 +23,14 @@ from ..io import atomic_file
 from .claims import ClaimResult, fmt_number
 from .collect import ScenarioOutput
 
+KEY_METRICS = (
+    "status", "diverged_at", "diverged_reason", "pos_err_max_20_30", "pos_err_rms", "pos_err_rms_after_10",
+    "att_err_rms", "effort_tau", "effort_thrust", "tv_tau", "rotor_force_min", "rotor_force_max", "clipped_steps",
+    "vel_est_err_mean", "vel_est_err_std", "vel_est_err_rms", "A_star", "amplitude", "l1_condition",
+    "H_err_max_150_200", "effort_F_pad", "F_pad_max",
+)  # fmt: skip
+"""Metrics copied into a scenario's ``summary.json`` and into ``summary.csv`` (when present)."""
+
 LEAD_COLUMNS = ("scenario", "chapter", "variant", "status", "diverged_at", "diverged_reason")
 TAIL_COLUMNS = ("details", "wall_s", "cached", "error")
 MD_METRICS = (
@@ -33,9 +41,7 @@ MD_METRICS = (
 
 
 def key_metrics() -> tuple[str, ...]:
-    """Return the key metrics of the summaries (SPEC 6.9), without the status fields."""
-    from ..scenarios.runners import KEY_METRICS
-
+    """Return the key metrics of the summaries, without the status fields."""
     return tuple(k for k in KEY_METRICS if k not in LEAD_COLUMNS)
 
 

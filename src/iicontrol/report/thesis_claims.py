@@ -1,6 +1,6 @@
-"""The thesis's claims that the report checks (SPEC section 5; verdict rules in :mod:`.claims`).
+"""The thesis's claims that the report checks (verdict rules in :mod:`.claims`).
 
-Each claim names the metric (SPEC 6.9), the runs at the thesis's tuning and the
+Each claim names the metric, the runs at the thesis's tuning and the
 candidate names of the matched-tuning runs (``<variant>-matched``, scenario
 ``<scenario>-matched``, or the chapter 8 ``matched`` variant), and, for claims
 phrased as "accurately" or "acceptably", the bound we read into the words.
@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from .claims import Claim, Ref, Tuning
+from .claim_types import Claim, Ref, Tuning
 
 
 def _matched(*refs: Ref) -> tuple[Ref, ...]:
@@ -66,14 +66,17 @@ def _drilling_claims() -> list[Claim]:
             kind="bound",
             runs=((("ch8-l1-nominal", "l1-adaptive"),),),
             bound=1.0,
-            note="condition (8.29) as SPEC 6.8 defines it; the printed value is implausible (SPEC 1, (8.35))",
+            note=(
+                "condition (8.29) as docs/model.md (Drilling condition) defines it; the printed value is "
+                "implausible (erratum (8.35), docs/errata.md)"
+            ),
         )
     )
     return claims
 
 
 def builtin_claims() -> list[Claim]:
-    """Return the thesis's claims that SPEC section 5 asks the report to check, in chapter order."""
+    """Return the thesis's claims that the report checks, in chapter order."""
     observer_ii = ("ii-observer", "ii", "ii-ii")
     return [
         Claim(
@@ -118,19 +121,22 @@ def builtin_claims() -> list[Claim]:
             tunings=_pair("ch5-stability-map", ("ii",), ("backstepping",)),
             null_value=math.inf,
             note=(
-                "smallest relative amplitude of k_r(t), I_R(t) at the default frequencies at which "
-                "the controller "
-                "is not stable (SPEC 6.16); inf: stable up to the largest amplitude of the map"
+                "smallest relative amplitude of k_r(t), I_R(t) at the default frequencies at which the "
+                "controller is not stable (docs/model.md, Stability criterion and A*); inf: stable up to the "
+                "largest amplitude of the map"
             ),
         ),
         Claim(
             id="ch5-robustness-region",
             text="I&I is stable over a larger (amplitude, frequency) region of uncertainty than backstepping",
-            thesis="5.4.2, 5.5 (beyond: SPEC section 5 stability map)",
+            thesis="5.4.2, 5.5 (beyond the thesis: stability map)",
             metric="stable",
             better="higher",
             tunings=_pair("ch5-stability-map", ("ii",), ("backstepping",)),
-            note="number of stable points of the amplitude x frequency grid (SPEC 6.16 criterion)",
+            note=(
+                "number of stable points of the amplitude x frequency grid (docs/model.md, Stability criterion "
+                "and A*)"
+            ),
         ),
         Claim(
             id="ch6-variance",

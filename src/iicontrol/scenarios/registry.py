@@ -1,25 +1,32 @@
-"""Scenario registry: the shipped TOML files, variants, overrides and runners.
+"""Scenario registry: the one loader of scenario files for both plants, their variants and overrides.
 
-A scenario file (SPEC 6.13) holds a base configuration and ``[variants.<name>]``
-tables of dotted-key overrides. Resolution order: file → variant → ``--set``.
-``[scenario] runner`` names the function that runs it (default ``variants``:
-each variant simulated, saved, and compared in figures); other runners
-(bisection for ``A*``, stability maps, tables) register with :func:`register_runner`.
+A scenario file holds a base configuration and ``[variants.<name>]`` tables of dotted-key
+overrides. Resolution order: file → variant → ``--set`` (:func:`iicontrol.overrides.apply_overrides`).
+``[scenario] plant`` (``quadrotor``, the default, or ``drilling``) picks the configuration model
+that validates a resolved variant; ``[scenario] runner`` and ``figures`` name how the scenario is
+run and drawn, and the runner's settings live in its own table (``[uncertain]``, ``[observers]``,
+...; :mod:`iicontrol.scenarios.runner_options`). Names and settings are checked when the file is
+loaded, the resolved variant when it is validated: nothing runs before both have passed.
 """
 
 from __future__ import annotations
 
 import tomllib
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..errors import ConfigError, UnknownNameError
-from ..quadrotor.config import CONTROLLER_NAMES, apply_overrides, validate_quadrotor
+from ..overrides import apply_overrides, flatten_tables
+from .runner_options import FIGURE_SETS, RunnerSection, check_names, section_name, validate_section
+
+if TYPE_CHECKING:
+    from ..drilling.config import DrillingConfig
+    from ..quadrotor.config import QuadrotorConfig
 
 _DATA = "data"
+PLANTS = ("quadrotor", "drilling")
 
 
 def _data_dir():
@@ -60,8 +67,18 @@ class Scenario:
 
     @property
     def runner(self) -> str:
-        """Name of the runner function."""
+        """Name of the runner (``[scenario] runner``, default ``variants``)."""
         return self.meta.get("runner", "variants")
+
+    @property
+    def figures(self) -> str:
+        """Name of the comparison figure set (``[scenario] figures``, default the plant's first set)."""
+        return self.meta.get("figures", FIGURE_SETS[self.plant][0])
+
+    @property
+    def section(self) -> str | None:
+        """Table of the runner's settings (None: the runner takes none)."""
+        return section_name(self.runner)
 
     def variant_names(self) -> list[str]:
         """Variant names in file order (a file without variants has one, named after its controller)."""
@@ -80,31 +97,71 @@ class Scenario:
         data.setdefault("scenario", {})["name"] = self.name
         return data
 
-    def validate(self, variant: str, overrides: dict[str, Any] | None = None):
+    def config_from(self, data: dict[str, Any]) -> QuadrotorConfig | DrillingConfig:
+        """Validate resolved plain data with the plant's model (the runner's settings table left out).
+
+        Raises:
+            ConfigError: Naming every bad field (and an unknown runner or figure set).
+
+        """
+        data = dict(data)
+        check_names(data.get("scenario", {}), self.plant)
+        if self.section is not None:
+            data.pop(self.section, None)
+        if self.plant == "drilling":
+            from ..drilling.config import validate_config
+
+            return validate_config(data)
+        from ..quadrotor.config import validate_quadrotor
+
+        return validate_quadrotor(data)
+
+    def validate(self, variant: str, overrides: dict[str, Any] | None = None) -> QuadrotorConfig | DrillingConfig:
         """Resolve and validate the configuration of one variant (quadrotor or drilling model)."""
         data = self.resolve(variant, overrides)
         try:
-            if self.plant == "drilling":
-                from ..drilling.config import validate_config
-
-                return validate_config(data)
-            return validate_quadrotor(data)
+            return self.config_from(data)
         except ConfigError as exc:
             raise ConfigError(f"{self.name}/{variant}: {exc}") from None
+
+    def options(self, overrides: dict[str, Any] | None = None) -> RunnerSection | None:
+        """Return the runner's settings with user overrides applied (None: the runner takes none).
+
+        Raises:
+            ConfigError: Naming ``<table>.<key>`` and the problem.
+
+        """
+        if self.section is None:
+            return None
+        data = apply_overrides(self.base, overrides or {})
+        try:
+            return validate_section(self.runner, data.get(self.section, {}))
+        except ConfigError as exc:
+            raise ConfigError(f"{self.name}: {exc}") from None
 
     def with_controller_variant(self, controller: str) -> Scenario:
         """Scenario whose only variant runs ``controller`` (the ``--controller`` alias)."""
         if controller in self.variants:
             return Scenario(self.name, self.base, {controller: self.variants[controller]}, self.path)
-        if self.plant == "quadrotor" and controller not in CONTROLLER_NAMES:
-            raise UnknownNameError(
-                f"--controller: unknown controller {controller!r}; allowed: {', '.join(CONTROLLER_NAMES)}"
-            )
+        if self.plant == "quadrotor":
+            from ..quadrotor.controllers.registry import controller_names
+
+            if controller not in controller_names():
+                raise UnknownNameError(
+                    f"--controller: unknown controller {controller!r}; allowed: {', '.join(controller_names())}"
+                )
         return Scenario(self.name, self.base, {controller: {"inner.controller": controller}}, self.path)
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
-    """Load a shipped scenario by name, or a TOML file by path."""
+    """Load a shipped scenario by name, or a TOML file by path; check its runner, figures and settings.
+
+    Raises:
+        UnknownNameError: For a name that is not shipped (and not a ``.toml`` path).
+        ConfigError: For invalid TOML, malformed variants, an unknown plant, runner or figure set,
+            or bad runner settings.
+
+    """
     text_path = str(name_or_path)
     path = Path(text_path)
     if text_path.endswith(".toml") and path.exists():
@@ -125,22 +182,22 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     variants = raw.pop("variants", {})
     if not isinstance(variants, dict) or any(not isinstance(v, dict) for v in variants.values()):
         raise ConfigError(f"{text_path}: [variants.<name>] must be tables of dotted-key overrides")
-    name = raw.get("scenario", {}).get("name", name)
-    return Scenario(
-        name=name, base=raw, variants={k: _flatten(v) for k, v in variants.items()}, path=text_path
+    meta = raw.get("scenario", {})
+    plant = meta.get("plant", "quadrotor") if isinstance(meta, dict) else None
+    if plant not in PLANTS:
+        raise ConfigError(f"{text_path}: scenario.plant: unknown plant {plant!r}; allowed: {', '.join(PLANTS)}")
+    try:
+        check_names(meta, plant)
+    except ConfigError as exc:
+        raise ConfigError(f"{text_path}: {exc}") from None
+    scn = Scenario(
+        name=meta.get("name", name),
+        base=raw,
+        variants={k: flatten_tables(v) for k, v in variants.items()},
+        path=text_path,
     )
-
-
-def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Flatten nested override tables into dotted keys (``a.b = 1`` may be parsed as nested)."""
-    out: dict[str, Any] = {}
-    for key, value in table.items():
-        dotted = f"{prefix}{key}"
-        if isinstance(value, dict) and value:
-            out.update(_flatten(value, dotted + "."))
-        else:
-            out[dotted] = value
-    return out
+    scn.options()  # the runner's settings, checked now
+    return scn
 
 
 def list_scenarios() -> list[dict[str, str]]:
@@ -157,66 +214,3 @@ def list_scenarios() -> list[dict[str, str]]:
             }
         )
     return rows
-
-
-# --------------------------------------------------------------------------- runners
-@dataclass
-class RunRequest:
-    """Everything a runner needs.
-
-    Attributes:
-        scenario: The loaded scenario (possibly narrowed to one variant).
-        variants: Variant names to run.
-        overrides: User ``--set`` overrides (dotted key -> value).
-        out: Directory to write (None: do not write).
-        fmt: Time-series format.
-        progress: Show progress bars.
-        options: Runner-specific options.
-
-    """
-
-    scenario: Scenario
-    variants: list[str]
-    overrides: dict[str, Any] = field(default_factory=dict)
-    out: Path | None = None
-    fmt: str = "parquet"
-    progress: bool = False
-    options: dict[str, Any] = field(default_factory=dict)
-
-
-RUNNERS: dict[str, Callable[[RunRequest], Any]] = {}
-#: Modules of this package that register runners when imported (each optional).
-RUNNER_MODULES = (
-    "runners",
-    "runners_robustness",
-    "runners_observers",
-    "runners_adaptive",
-    "runners_drilling",
-)
-
-
-def register_runner(name: str) -> Callable[[Callable[[RunRequest], Any]], Callable[[RunRequest], Any]]:
-    """Register a scenario runner under ``name`` (decorator)."""
-
-    def deco(fn: Callable[[RunRequest], Any]) -> Callable[[RunRequest], Any]:
-        RUNNERS[name] = fn
-        return fn
-
-    return deco
-
-
-def get_runner(name: str) -> Callable[[RunRequest], Any]:
-    """Look up a runner (importing the modules that define the built-in ones)."""
-    import importlib
-    import importlib.util
-
-    for module in RUNNER_MODULES:
-        full = f"{__package__}.{module}"
-        if importlib.util.find_spec(full) is not None:
-            importlib.import_module(full)  # registers its runners
-    try:
-        return RUNNERS[name]
-    except KeyError:
-        raise ConfigError(
-            f"scenario.runner: unknown runner {name!r}; allowed: {', '.join(sorted(RUNNERS))}"
-        ) from None

@@ -6,18 +6,24 @@ for the EFFSZM drilling model of thesis (8.1))::
     x'(s) = f(s, x(s), x(s − τ_1), …, x(s − τ_m)),      x(s) = φ(s) on [−τ_max, 0)
 
 is advanced by an explicit Runge-Kutta scheme of fixed step h (classical RK4,
-Heun or Euler; SPEC 6.6). The solution is stored at the step points together
-with its derivative (the first stage ``k1 = f(s_n, x_n)``, which every explicit
-scheme computes anyway), and a delayed value at an RK stage point
-``s_n + c_i h − τ`` is the cubic Hermite interpolant of the two stored points
-around it (never the value rounded to a whole step). Hermite interpolation is
-O(h⁴), so RK4 keeps its order 4 (checked on ``x' = −x(s − 1)`` in the tests).
+Heun or Euler: the tableaus of :mod:`iicontrol.sim.tableau` and the stage
+routines of :mod:`iicontrol.sim.rk`, the same as every other engine's). The
+solution is stored at the step points together with its derivative (the first
+stage ``k1 = f(s_n, x_n)``, which every explicit scheme computes anyway), and a
+delayed value at an RK stage point ``s_n + c_i h − τ`` is the cubic Hermite
+interpolant of the two stored points around it (never the value rounded to a
+whole step). Hermite interpolation is O(h⁴), so RK4 keeps its order 4 where the
+solution is smooth, whether or not the delays are whole numbers of steps. The
+integrator does not locate breakpoints off the grid: a derivative jump at s = 0
+that the delays carry into the middle of a step lowers the order there (to 2
+for a jump of x'; docs/model.md, Delays and history), which is why the
+drilling step makes its delays whole numbers of steps.
 
 Design points:
 
 * **The segment is chosen by the step, not by the point.** When a delay is a
-  whole number of steps (SPEC 6.6: b = 953 h and d = 2000 h at h = 1e-3 m), the
-  delayed stage points of step n all lie in one segment ``[(n−k)h, (n−k+1)h]``,
+  whole number of steps (the drilling default: b = 953 h and d = 2000 h at
+  h = 1e-3 m), the delayed stage points of step n all lie in one segment ``[(n−k)h, (n−k+1)h]``,
   including its end points. This keeps a jump between the user history φ(0⁻)
   and the initial state x(0) exactly where it belongs (the history keeps its own
   left-limit value at 0, the solution its own right-limit value).
@@ -30,8 +36,8 @@ Design points:
   kept, so memory does not grow with the run length.
 * **One compiled loop per model.** numba cannot cache a function that receives
   another jitted function as an argument (it recompiles on every import), so
-  this module provides compiled *building blocks* (tableaus, stage states,
-  delay location, Hermite lookups, history stores) and each compiled model
+  this module provides compiled *building blocks* (delay location, Hermite
+  lookups, history stores; stage states from :mod:`iicontrol.sim.rk`) and each compiled model
   writes its own short step loop with them (the drilling kernel). A linear DDE
   ``x' = A0 x + Σ_j A_j x(s − τ_j)`` has a compiled solver here
   (:func:`integrate_linear_dde`), and :func:`integrate_dde` is the generic slow
@@ -51,9 +57,8 @@ import numpy as np
 from numba import njit
 
 from ..errors import ConfigError
-
-METHODS = ("euler", "heun", "rk4")
-"""Explicit schemes by name; the index is the integer method code of the kernels."""
+from .rk import combine, stage_state
+from .tableau import get_tableau
 
 _SNAP = 1e-9  # a delay within 1e-9 steps of a whole number of steps is snapped to it
 
@@ -102,42 +107,6 @@ class DDESolution(NamedTuple):
     y: np.ndarray
     dy: np.ndarray
     var: str
-
-
-# ----------------------------------------------------------------------------------------------
-# Butcher tableaus
-# ----------------------------------------------------------------------------------------------
-
-
-def rk_tableau(method: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Return the Butcher tableau (A, b, c) of an explicit scheme, checked for consistency.
-
-    Args:
-        method: ``"rk4"`` (classical, order 4), ``"heun"`` (order 2) or ``"euler"`` (order 1).
-
-    Returns:
-        ``A`` of shape (s, s) (strictly lower triangular), ``b`` and ``c`` of shape (s,).
-
-    Raises:
-        ConfigError: For an unknown method.
-
-    """
-    if method == "rk4":
-        a = np.array([[0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.5, 0, 0], [0, 0, 1.0, 0]], dtype=np.float64)
-        b = np.array([1 / 6, 1 / 3, 1 / 3, 1 / 6])
-    elif method == "heun":
-        a = np.array([[0.0, 0.0], [1.0, 0.0]])
-        b = np.array([0.5, 0.5])
-    elif method == "euler":
-        a = np.zeros((1, 1))
-        b = np.array([1.0])
-    else:
-        raise ConfigError(f"sim.integrator: unknown scheme {method!r}; allowed: {', '.join(METHODS)}")
-    c = a.sum(axis=1)
-    # self-checks: explicit, consistent (sum b = 1), first stage at the step start
-    if np.any(np.triu(a) != 0.0) or abs(b.sum() - 1.0) > 1e-15 or c[0] != 0.0:
-        raise AssertionError(f"inconsistent tableau for {method}")  # pragma: no cover
-    return a, b, c
 
 
 # ----------------------------------------------------------------------------------------------
@@ -244,37 +213,6 @@ def history_store(hist, j, comp, value, deriv):
 def history_store_left(hist, j, comp, deriv_left):
     """Overwrite the left-limit derivative of component ``comp`` at step point ``j`` (after the store)."""
     hist.ring_dyl[comp, j % hist.ring_y.shape[1]] = deriv_left
-
-
-@njit(cache=True)
-def stage_state(x, k, a, i, h, out):
-    """Write the state of stage ``i``, ``x + h Σ_{l<i} a[i, l] k[l]``, into ``out``.
-
-    Args:
-        x: State at the step start, shape (n,).
-        k: Stage derivatives computed so far, shape (s, n).
-        a: Butcher matrix, shape (s, s).
-        i: Stage index.
-        h: Step size.
-        out: Output, shape (n,).
-
-    """
-    for q in range(x.shape[0]):
-        acc = x[q]
-        for l in range(i):
-            if a[i, l] != 0.0:
-                acc += h * a[i, l] * k[l, q]
-        out[q] = acc
-
-
-@njit(cache=True)
-def combine_stages(x, k, b, h):
-    """Advance ``x`` in place by ``h Σ_i b[i] k[i]`` (the RK update)."""
-    for q in range(x.shape[0]):
-        acc = 0.0
-        for i in range(b.shape[0]):
-            acc += b[i] * k[i, q]
-        x[q] += h * acc
 
 
 # ----------------------------------------------------------------------------------------------
@@ -409,13 +347,14 @@ def _linear_dde_kernel(a0, amats, tau_steps, hist, x0, h, n_steps, ta, tb, tc, s
     xs = np.empty(n)
     xd = np.empty((m, n))
     left = np.zeros(n)
+    acc = np.empty(n)
     for step in range(n_steps + 1):
         for i in range(n_stage):
             if i == 0:
                 for q in range(n):
                     xs[q] = x[q]
             else:
-                stage_state(x, k, ta, i, h, xs)
+                stage_state(x, k, ta, i, h, n, xs)
             _linear_rhs(a0, amats, tau_steps, hist, step, tc[i], xs, xd, k[i])
             if i == 0:
                 for q in range(n):
@@ -427,7 +366,7 @@ def _linear_dde_kernel(a0, amats, tau_steps, hist, x0, h, n_steps, ta, tb, tc, s
                 if step == n_steps:
                     break
         if step < n_steps:
-            combine_stages(x, k, tb, h)
+            combine(x, k, tb, h, n, acc)
             # left-limit derivative at the new point: the delayed values of this step's segment
             _linear_rhs(a0, amats, tau_steps, hist, step, 1.0, x, xd, left)
     return ys, dys
@@ -440,8 +379,8 @@ def _prepare(x0, h: float, n_steps: int, delays: Sequence[float], method: str):
     if len(delays) == 0:
         raise ConfigError("delays: at least one delay is required")
     tau = delay_steps(delays, h)
-    a, b, c = rk_tableau(method)
-    return x0, tau, a, b, c
+    tab = get_tableau(method)
+    return x0, tau, tab.a, tab.b, tab.c
 
 
 def integrate_linear_dde(
@@ -532,12 +471,13 @@ def integrate_dde(
     xd = np.empty((m, nd))
     dxd = np.empty((m, nd))
     left = np.zeros(n)
+    acc = np.empty(n)
     for step in range(n_steps + 1):
         for i in range(ns):
             if i == 0:
                 xs[:] = x
             else:
-                stage_state(x, k, ta, i, h, xs)
+                stage_state(x, k, ta, i, h, n, xs)
             for jd in range(m):
                 j, theta = delay_location(step, tc[i], tau[jd])
                 for q in range(nd):
@@ -553,7 +493,7 @@ def integrate_dde(
                 if step == n_steps:
                     break
         if step < n_steps:
-            combine_stages(x, k, tb, h)
+            combine(x, k, tb, h, n, acc)
             for jd in range(m):
                 j, theta = delay_location(step, 1.0, tau[jd])
                 for q in range(nd):

@@ -1,10 +1,11 @@
-"""Simulation results with named columns, and their run-directory files (SPEC 6.14).
+"""Simulation results with named columns, and their run-directory files.
 
 A :class:`Result` is one batch element (one variant run): its fully resolved
-configuration, its time series as named columns (DESIGN "Outputs and names"),
-and its metrics (SPEC 6.9, including ``status``, ``diverged_at`` and
-``diverged_reason``). ``Result.save(dir)`` writes ``config.toml``,
-``timeseries.<ext>`` and ``metrics.json`` atomically.
+configuration, its time series as named columns (``t``, ``x y z``, ``*_ref``, ``*_hat``, ...),
+and its metrics (always ``status``, ``diverged_at`` and ``diverged_reason``).
+``Result.save(dir)`` writes ``config.toml``, ``timeseries.<ext>`` and ``metrics.json``
+atomically. A result writes data only: figures are drawn by the caller
+(:func:`iicontrol.plots.runs.draw_run_figures`).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ class Result:
         config: Fully resolved configuration as plain TOML-serialisable data.
         columns: Time series, name -> array of shape (n_samples,); may be empty
             when time series were not kept (large batches).
-        metrics: SPEC 6.9 metrics; always holds ``status``, ``diverged_at`` and
+        metrics: Metrics; always holds ``status``, ``diverged_at`` and
             ``diverged_reason``.
         extras: Additional named arrays or tables that a scenario saves beside
             the run (not part of the time series).
@@ -67,13 +68,12 @@ class Result:
 
         return pd.DataFrame({k: np.asarray(v) for k, v in self.columns.items()})
 
-    def save(self, directory: str | Path, *, fmt: str = "parquet", figures: bool = False) -> Path:
-        """Write the run directory ``directory`` atomically.
+    def save(self, directory: str | Path, *, fmt: str = "parquet") -> Path:
+        """Write the run directory ``directory`` atomically (``config.toml``, time series, ``metrics.json``).
 
         Args:
             directory: Destination; replaced if it exists.
             fmt: Time-series format, one of ``parquet``, ``csv``, ``mat``.
-            figures: Also draw this run's own figures into ``figures/``.
 
         Returns:
             The directory written.
@@ -81,10 +81,10 @@ class Result:
         """
         directory = Path(directory)
         with atomic_directory(directory) as tmp:
-            self.write_into(tmp, fmt=fmt, figures=figures)
+            self.write_into(tmp, fmt=fmt)
         return directory
 
-    def write_into(self, directory: Path, *, fmt: str = "parquet", figures: bool = False) -> None:
+    def write_into(self, directory: Path, *, fmt: str = "parquet") -> None:
         """Write the run files into an existing (temporary) directory."""
         if fmt not in TIMESERIES_FORMATS:
             raise ConfigError(f"--format: unknown format {fmt!r}; allowed: {', '.join(TIMESERIES_FORMATS)}")
@@ -93,15 +93,6 @@ class Result:
         write_config_toml(directory / "config.toml", self.config)
         write_timeseries(directory / f"timeseries.{fmt}", self.columns, fmt)
         write_json(directory / "metrics.json", self.metrics)
-        if figures:
-            if self.config.get("scenario", {}).get("plant") == "drilling":
-                from ..drilling.figures import plot_drilling_run
-
-                plot_drilling_run(self, directory / "figures")
-            else:
-                from ..plots.runs import plot_run
-
-                plot_run(self, directory / "figures")
 
 
 def write_timeseries(path: Path, columns: Mapping[str, np.ndarray], fmt: str) -> None:

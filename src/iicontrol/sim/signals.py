@@ -1,4 +1,4 @@
-"""Uncertainty, noise and disturbance signals, seeded per SPEC 6.10.
+"""Uncertainty, noise and disturbance signals, seeded per docs/model.md, Random streams.
 
 Every random signal of a batch element draws from a stream keyed by
 ``(element seed, stable hash of the signal's name)``. The streams are
@@ -9,7 +9,7 @@ chunking, executor or threads.
 
 Signals:
     * sinusoid ``A sin(ω t + φ)``, relative (``p = p0 (1 + ·)``) or absolute (``p = p0 + ·``);
-    * bounded Gaussian process (SPEC section 2): ``w_k = A·clip(N(0,1), −3, 3)``
+    * bounded Gaussian process (docs/model.md, Uncertainty and disturbances): ``w_k = A·clip(N(0,1), −3, 3)``
       resampled every ``interval`` seconds, then a first-order low-pass filter of
       time constant ``tau`` starting from 0, evaluated exactly between samples;
     * bounded disturbance ``d(t)``: uniform in ``[−bound, bound]`` per axis, held for ``hold`` s;
@@ -154,7 +154,7 @@ def uncertain_parameter(
         relative: Relative (``p0 (1 + v)``) or absolute (``p0 + v``) variation.
         interval: ``gauss`` resampling interval, s.
         tau: ``gauss`` low-pass time constant, s.
-        seed: Element seed (SPEC 6.10).
+        seed: Element seed (docs/model.md, Random streams).
         name: Plant parameter name (selects the random stream).
 
     Returns:

@@ -1,4 +1,6 @@
-"""I&I adaptive inner loop (SPEC 3.8, recommended instance) in the closed loop: F14, PE convergence, target.
+"""I&I adaptive inner loop (recommended instance) in the closed loop: F14, PE convergence, target.
+
+The law is the one of docs/model.md, I&I adaptive law.
 
 With per-axis unknowns ``ϑ_a = (k_r,a, d_a)``, regressor ``φ_a = (−ν_a/I_a, 1)`` and
 ``Γ_a = diag(γ_kr, γ_d)``, the off-manifold coordinate ``z_a = θ̂_a + β_a − ϑ_a`` obeys
@@ -12,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from iicontrol.experiments.adaptive import ESTIMATE_NAMES, adaptive_metrics
 from iicontrol.quadrotor.simulate import simulate
-from iicontrol.scenarios.runners_adaptive import ESTIMATE_NAMES, adaptive_metrics
 
 INERTIA = (0.0069, 0.0069, 0.0129)
 AXES = ("p", "q", "r")
@@ -32,7 +34,7 @@ def _lyapunov(res, k_r_true, d_true, gamma_kr, gamma_d):
 
 
 def test_f14_on_the_manifold_z_stays_zero_and_the_loop_equals_ii(make_short_config):
-    """θ̂(0) = ϑ − β(ν2(0)) with exact nominal parameters: z ≡ 0, identical to the `ii` loop (3.5A)."""
+    """θ̂(0) = ϑ − β(ν2(0)) with exact nominal parameters: z ≡ 0, identical to the `ii` loop."""
     start = {"initial.position": [1.2, -0.1, 0.0], "initial.attitude": [0.1, -0.1, 0.05]}
     adaptive, plain = simulate(
         [
@@ -65,7 +67,7 @@ def test_f14_lyapunov_identity_and_monotone_v(make_short_config, target):
     released = V[0] - V[-1]
     dissipated = 2.0 * np.trapezoid(diss, res["t"])
     assert released > 0.1 * V[0]
-    # trapezoid rule at dt = 1e-3 (SPEC F14: 2.831787 vs 2.831735)
+    # trapezoid rule at dt = 1e-3 (F14: 2.831787 vs 2.831735)
     assert released == pytest.approx(dissipated, rel=5e-4)
     assert np.all(np.diff(V) <= 1e-12 * V[0])
 

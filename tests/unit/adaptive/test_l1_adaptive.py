@@ -1,5 +1,6 @@
-"""L1 adaptive inner loop (SPEC 3.9, corrected (7.21)-(7.34)): F16 design relations, Lyapunov identity,
-predictor-error bound, projection (F17) on the compiled 3-vector operator, step-size convergence (SPEC 6.6).
+"""L1 adaptive inner loop (corrected (7.21)-(7.34), docs/model.md, L1 adaptive law): F16 design relations,
+Lyapunov identity, predictor-error bound, projection (F17) on the compiled 3-vector operator, step-size convergence
+(docs/model.md, Integrators).
 """
 
 from __future__ import annotations
@@ -14,13 +15,14 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 from scipy.linalg import solve_continuous_lyapunov
 
-from iicontrol.quadrotor import layout as L
-from iicontrol.adaptive.l1_norm import quadrotor_l1_condition
 from iicontrol.adaptive.projection import project3, projection
-from iicontrol.quadrotor.adaptive_l1 import l1_derivatives
+from iicontrol.experiments.adaptive import ESTIMATE_NAMES, adaptive_metrics
+from iicontrol.quadrotor import layout as L
+from iicontrol.quadrotor.controllers.adaptive_l1 import G as L1_GAINS
+from iicontrol.quadrotor.controllers.adaptive_l1 import l1_derivatives
+from iicontrol.quadrotor.l1_condition import l1_condition_for, quadrotor_l1_condition
 from iicontrol.quadrotor.simulate import build_element, run_kernel, simulate
 from iicontrol.scenarios.registry import load_scenario
-from iicontrol.scenarios.runners_adaptive import ESTIMATE_NAMES, adaptive_metrics, l1_condition_for
 
 INERTIA = np.array([0.0069, 0.0069, 0.0129])
 
@@ -44,7 +46,7 @@ def test_f16_p_kg_and_unit_dc_gain_of_the_reference_system(make_short_config, a)
     xs = np.zeros(12)
     xs[0:3] = r
     xs[9:12] = INERTIA * a * np.array(r)
-    xhat_dot, th_dot, sg_dot, u_dot, xt = l1_derivatives(prm, r, xs, r)
+    xhat_dot, th_dot, sg_dot, u_dot, xt = l1_derivatives(prm[L.P.controller :], prm[L.P.nominal :], r, xs, r)
     for v in (xhat_dot, th_dot, sg_dot, u_dot, xt):
         np.testing.assert_allclose(v, 0.0, atol=1e-12)
 
@@ -59,8 +61,9 @@ def test_f16_filter_bandwidths_and_norms_of_the_shipped_gains():
         t = np.linspace(0.0, 1.0, 100_001)
         _, g = control.impulse_response(G, t)
         assert np.trapezoid(np.abs(g), t) == pytest.approx(cond["norms"][axis], rel=1e-4)
-    assert cond["norms"]["p"] == pytest.approx(0.0057, abs=5e-5)  # SPEC section 2
-    assert cond["norms"]["r"] == pytest.approx(0.0095, abs=5e-5)
+    # docs/model.md, Quadrotor condition (F16 closed form, a = 20, c = 290 roll/pitch, 155 yaw)
+    assert cond["norms"]["p"] == pytest.approx(0.00566, abs=5e-6)
+    assert cond["norms"]["r"] == pytest.approx(0.00952, abs=5e-6)
 
 
 def test_l1_condition_uses_the_uncertainty_intervals_of_the_scenario():
@@ -85,14 +88,14 @@ def test_l1_condition_uses_the_uncertainty_intervals_of_the_scenario():
 # ------------------------------------------------------------------------------------------ Lyapunov, bound
 def _synthetic(prm, theta_star, sigma_star, T=2.0):
     """Plant ẋ = A_m x + ω u_ad + θ*‖x‖∞ + σ* (constant θ*, σ*) under the compiled L1 law; scipy solver."""
-    a = prm[L.P_l1_a : L.P_l1_a + 3]
+    a = prm[L.P.controller + L1_GAINS.a : L.P.controller + L1_GAINS.a + 3]
 
     def r_of(t):
         return np.array([0.5 * np.sin(3 * t), 0.3 * np.cos(2 * t), 0.2 * np.sin(t + 1)])
 
     def rhs(t, s):
         x, xs = s[:3], s[3:]
-        dxh, dth, dsg, du, _ = l1_derivatives(prm, tuple(x), xs, tuple(r_of(t)))
+        dxh, dth, dsg, du, _ = l1_derivatives(prm[L.P.controller :], prm[L.P.nominal :], tuple(x), xs, tuple(r_of(t)))
         xdot = -a * x + xs[9:12] / INERTIA + theta_star * np.max(np.abs(x)) + sigma_star
         xt = xs[0:3] - x
         return np.concatenate([xdot, dxh, dth, dsg, du, [xt @ xt]])
@@ -179,9 +182,9 @@ def test_estimates_stay_in_their_sets_in_closed_loop():
     assert sigma.max() > smax / math.sqrt(1.1)  # the boundary layer was reached: projection acted
 
 
-# ------------------------------------------------------------------------------------- step size (SPEC 6.6)
+# ------------------------------------------------------------------------------------------ step size
 def test_l1_scenario_step_size_convergence():
-    """SPEC 6.6: L1 at dt = 1e-4 unless a larger step gives the same metrics within 1 %: dt = 1e-3 does."""
+    """L1 at dt = 1e-4 unless a larger step gives the same metrics within 1 % (docs/model.md, Integrators)."""
     scn = load_scenario("ch7-adaptive")
     keys = ("pos_err_max_20_30", "pos_err_rms", "att_err_rms", "att_err_max", "effort_tau", "tv_tau",
             "rotor_force_min", "rotor_force_max")  # fmt: skip

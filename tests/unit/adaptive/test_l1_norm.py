@@ -1,4 +1,4 @@
-"""L1-norm design tools: F16 closed form against numerical impulse responses, conditions (8.29), SPEC 3.9."""
+"""L1-norm design tools: F16 closed form against impulse responses, (8.29), docs/model.md, Quadrotor condition."""
 
 from __future__ import annotations
 
@@ -12,20 +12,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
-from iicontrol.adaptive.l1_norm import (
-    THESIS_835_VALUE,
-    drilling_l1_condition,
-    filter_l1_norm,
-    first_order_l1_norm,
-    l1_norm_numeric,
-    quadrotor_l1_condition,
-    quadrotor_lipschitz,
-)
+from iicontrol.adaptive.l1_norm import filter_l1_norm, first_order_l1_norm, l1_norm_numeric
+from iicontrol.drilling.l1_condition import THESIS_835_VALUE, drilling_l1_condition
 from iicontrol.errors import ConfigError
+from iicontrol.quadrotor.l1_condition import quadrotor_l1_condition, quadrotor_lipschitz
 
 
 @pytest.mark.parametrize(("a", "c", "value"), [(20, 145, 0.010046), (20, 290, 0.0057), (20, 155, 0.0095)])
-def test_f16_spec_values(a, c, value):
+def test_f16_values(a, c, value):
     assert first_order_l1_norm(a, c) == pytest.approx(value, abs=5e-5 if value < 0.01 else 1e-6)
 
 
@@ -92,13 +86,19 @@ def test_bad_input_is_a_config_error(call, pattern):
         call()
 
 
-def test_drilling_condition_as_spec_6_8_binds_it():
+def test_drilling_condition_as_documented_binds_it():
     cond = drilling_l1_condition()
     assert cond["omega_range"] == pytest.approx([1.0, 17.8])
     assert cond["omega_at_max"] == pytest.approx(1.0)  # the norm falls with the bandwidth omega k
     assert cond["norm_max"] == pytest.approx(first_order_l1_norm(2.0, 20.0))
-    assert cond["theta_max"] == pytest.approx([3.01918, 0.991752, 0.114516], rel=1e-5)
-    assert cond["product"] == pytest.approx(0.319, abs=5e-4)
+    from iicontrol.drilling.model import l1_parameters
+
+    # θmax,i: the largest |θ_i| of (8.20) over the box K_anis ∈ [1, 10], WOB ∈ [5e4, 8.9e4] N, on a grid that
+    # holds the corners (where the maxima are)
+    box = [l1_parameters(k, w, 2.0)[:3] for k in np.linspace(1.0, 10.0, 91) for w in np.linspace(5e4, 8.9e4, 40)]
+    assert cond["theta_max"] == pytest.approx(np.abs(box).max(axis=0), rel=1e-12)
+    assert sum(cond["theta_max"]) == pytest.approx(4.13, abs=5e-3)  # docs/model.md, Drilling condition
+    assert cond["product"] == pytest.approx(0.319, abs=5e-4)  # docs/model.md, Drilling condition
     assert cond["satisfied"] is True
     # the thesis's 9.0181e-17 (8.35) would need a filter bandwidth of about 1e17 rad/m
     assert cond["thesis_value"] == THESIS_835_VALUE
@@ -121,8 +121,9 @@ def test_explicit_theta_max_and_omega_range():
 
 def test_quadrotor_condition_numbers():
     cond = quadrotor_l1_condition()
-    assert cond["norms"]["p"] == pytest.approx(0.0057, abs=5e-5)
-    assert cond["norms"]["r"] == pytest.approx(0.0095, abs=5e-5)
+    # docs/model.md, Quadrotor condition (F16 closed form, a = 20, c = 290 roll/pitch, 155 yaw)
+    assert cond["norms"]["p"] == pytest.approx(0.00566, abs=5e-6)
+    assert cond["norms"]["r"] == pytest.approx(0.00952, abs=5e-6)
     ix, iz = 0.0069, 0.0129
     row_p = abs(20 - 0.105 / ix) + 2 * abs(ix - iz) / ix * 3.0 + 3.36e-5 * 400 / ix
     assert cond["L"] == pytest.approx(row_p)

@@ -1,4 +1,7 @@
-"""Uncertainty and disturbance signals (SPEC section 2, 6.10): bounded, seeded, independent of batching."""
+"""Uncertainty and disturbance signals: bounded, seeded, independent of batching.
+
+See docs/model.md, Uncertainty and disturbances, and Random streams.
+"""
 
 from __future__ import annotations
 
@@ -6,8 +9,8 @@ import numpy as np
 import pytest
 
 from iicontrol.errors import ConfigError
-from iicontrol.quadrotor.simulate import simulate
 from iicontrol.quadrotor.config import validate_quadrotor
+from iicontrol.quadrotor.simulate import simulate
 from iicontrol.sim.signals import gauss_process, uncertain_parameter, uniform_disturbance
 
 T = np.linspace(0.0, 60.0, 6001)

@@ -1,7 +1,7 @@
 """Stability analysis against closed forms: F7, a drag offset with an analytic boundary, and A* bisection.
 
 Linearised at hover with the analytic attitude reference (η2d ≡ 0, thrust m g), the I&I
-law (3.5A) with the true drag ``k_r (1 + A)`` and the nominal ``k_r`` in the controller
+law (`ii`) with the true drag ``k_r (1 + A)`` and the nominal ``k_r`` in the controller
 gives, per roll/pitch axis, ``ë1 + (γ + μ + A k_r / I_x) ė1 + γμ e1 = 0`` (the drag error
 enters as ``α = −Δk_r I_M⁻¹``, corrected (5.47)): unstable exactly when
 ``A < −(γ + μ) I_x / k_r`` (−1.84 for γ = 20, μ = 8).
@@ -16,8 +16,8 @@ import pytest
 
 from iicontrol.analysis.stability import find_a_star, stability_map, uncertainty_overrides, vary
 from iicontrol.errors import ConfigError
-from iicontrol.quadrotor.simulate import simulate
 from iicontrol.quadrotor.config import validate_quadrotor
+from iicontrol.quadrotor.simulate import simulate
 
 K_R, I_X, MU = 0.105, 0.0069, 8.0
 
@@ -46,7 +46,7 @@ def j2(phi: float, theta: float) -> np.ndarray:
 
 
 def test_f7_constant_disturbance_steady_state() -> None:
-    """SPEC F7: constant d in ν̇2 gives e1 = J2(η2) d/(γμ) (3.5A) and x1 − x1d = d/(γμ) (3.5B)."""
+    """F7: constant d in ν̇2 gives e1 = J2(η2) d/(γμ) (`ii`) and x1 − x1d = d/(γμ) (`ii-literal`)."""
     d = np.array([0.3, -0.2, 0.1])
     base = {"sim": {"duration": 8.0}, "reference": {"kind": "setpoint", "position": [1.0, 0.0, 0.0]},
             "disturbance": {"kind": "constant", "offset": d.tolist()}}  # fmt: skip
@@ -100,7 +100,7 @@ def test_a_star_reports_when_nothing_is_unstable() -> None:
 
 @pytest.mark.parametrize(
     ("kwargs", "match"),
-    [({"a_max": 0.001}, r"extra.a_max: need 0 < a_min < a_max"), ({"rel_tol": 1.5}, r"extra.rel_tol")],
+    [({"a_max": 0.001}, r"^a_max: need 0 < a_min < a_max"), ({"rel_tol": 1.5}, r"^rel_tol: must be in \(0, 1\)")],
 )
 def test_a_star_rejects_bad_settings(kwargs: dict, match: str) -> None:
     with pytest.raises(ConfigError, match=match):
@@ -109,7 +109,7 @@ def test_a_star_rejects_bad_settings(kwargs: dict, match: str) -> None:
 
 def test_uncertainty_overrides_scale_both_frequencies() -> None:
     cfg = validate_quadrotor({})
-    ov = uncertainty_overrides(cfg, 0.7, 2.0)  # no entries: SPEC 6.7 defaults 2 and 3 rad/s
+    ov = uncertainty_overrides(cfg, 0.7, 2.0)  # no entries: default frequencies 2 and 3 rad/s
     varied = vary(cfg, ov)
     assert varied.uncertainty["k_r"].frequency == 4.0 and varied.uncertainty["I_R"].frequency == 6.0
     assert varied.uncertainty["k_r"].amplitude == varied.uncertainty["I_R"].amplitude == 0.7

@@ -1,4 +1,4 @@
-"""Grid syntax of SPEC 6.15 and sweep planning (nothing simulated)."""
+"""Grid syntax (docs/model.md, Grids and sweeps) and sweep planning (nothing simulated)."""
 
 from __future__ import annotations
 

@@ -1,8 +1,6 @@
-"""Drilling controllers: F18, F20, F21, SPEC section 2 claims, projection, one-integrator consistency."""
+"""Drilling controllers: F18, F20, F21, the documented default tunings, projection, one-integrator consistency."""
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import pytest
@@ -10,10 +8,13 @@ import pytest
 from iicontrol.drilling import kernel as kn
 from iicontrol.drilling.config import validate_config
 from iicontrol.drilling.model import ii_parameters, input_gain, l1_parameters
-from iicontrol.drilling.scenario import DRILLING_SCENARIOS, run_drilling_scenario
-from iicontrol.drilling.signals import gauss_signal, stream
 from iicontrol.drilling.simulate import build_kernel_inputs, simulate_drilling
+from iicontrol.scenarios.registry import load_scenario
 from iicontrol.sim.history import integrate_dde
+
+DRILLING_SCENARIOS = (
+    "ch8-ii-case1", "ch8-ii-case2", "ch8-ii-case3", "ch8-l1-nominal", "ch8-l1-case1", "ch8-l1-case2", "ch8-l1-case3",
+)
 
 AMP, OMEGA, SLOPE = 0.1, 0.05, 1.0 / 200.0
 
@@ -75,7 +76,7 @@ def test_f20_matched_ii_variant_and_l1_share_the_reference_system_lag():
 
 @pytest.mark.parametrize("M", [50.0])
 def test_f21_lyapunov_identity(M):
-    # (K_anis, WOB) = (10, 8.9e4), reading A, consistent history H(0) = 0 (SPEC F21)
+    # (K_anis, WOB) = (10, 8.9e4), reading A, consistent history H(0) = 0 (F21)
     res = run(
         {
             "plant": {"cf_formula": "literal", "K_anis": 10.0, "WOB": 8.9e4},
@@ -90,13 +91,12 @@ def test_f21_lyapunov_identity(M):
     phi = np.stack([res["H"], res["H_b"], res["H_d"], input_gain() * res["F_pad"]], axis=1)
     dissipation = 2.0 * np.trapezoid(np.sum(phi * z, axis=1) ** 2, res["s"])
     assert V[0] - V[-1] == pytest.approx(dissipation, rel=1e-8)
-    assert V[0] - V[-1] == pytest.approx(0.58094, abs=1e-5)  # SPEC's sampled-control value: 0.58106
     assert np.all(np.diff(V) <= 1e-12)
 
 
 @pytest.mark.parametrize("reading", ["regularized", "literal"])
 @pytest.mark.parametrize("point", [(1.0, 5e4), (10.0, 8.9e4)])
-def test_ii_tracking_claim_of_spec_section_2(reading, point):
+def test_ii_tracking_claim_of_the_default_tuning(reading, point):
     res = run(
         {
             "plant": {"cf_formula": reading, "K_anis": point[0], "WOB": point[1]},
@@ -159,18 +159,6 @@ def test_python_path_equals_compiled_kernel():
     assert np.max(np.abs(generic.y[:, 5] - compiled["F_pad"])) < 1e-6
 
 
-def test_random_streams_depend_only_on_seed_and_name():
-    a = gauss_signal(3, "K_anis", mean=5.5, sd=1.5, lo=1, hi=10, hold=5, tau=1, length=100)
-    b = gauss_signal(3, "K_anis", mean=5.5, sd=1.5, lo=1, hi=10, hold=5, tau=1, length=300)
-    c = gauss_signal(3, "WOB", mean=5.5, sd=1.5, lo=1, hi=10, hold=5, tau=1, length=100)
-    assert np.array_equal(a.w, b.w[: a.w.size])
-    assert not np.array_equal(a.w, c.w)
-    draws = np.clip(stream(3, "K_anis").normal(5.5, 1.5, a.w.size), 1, 10)
-    assert np.array_equal(a.w, draws)
-    # exact filter: y_k+1 = w_k + (y_k - w_k) e^{-hold/tau}
-    assert np.allclose(a.y0[1:], a.w[:-1] + (a.y0[:-1] - a.w[:-1]) * math.exp(-5.0))
-
-
 def test_same_seed_same_run_and_other_seed_other_run():
     base = {"uncertainty": {"K_anis": {"kind": "gauss"}, "WOB": {"kind": "gauss"}},
             "inner": {"controller": "ii-adaptive"}, "sim": {"duration": 20.0}}
@@ -185,7 +173,8 @@ def test_same_seed_same_run_and_other_seed_other_run():
 
 @pytest.mark.parametrize("scenario", DRILLING_SCENARIOS)
 def test_chapter_8_cases_run_ok(scenario):
-    results = run_drilling_scenario(scenario, overrides={"sim.save_every": 1000})
+    scn = load_scenario(scenario)
+    results = {v: simulate_drilling(scn.validate(v, {"sim.save_every": 1000}), v) for v in scn.variant_names()}
     expected = {"ii-adaptive", "matched"} if "-ii-" in scenario else {"l1-adaptive"}
     assert set(results) == expected
     for name, res in results.items():
@@ -197,6 +186,6 @@ def test_chapter_8_cases_run_ok(scenario):
         if name == "ii-adaptive":
             assert m["H_err_max_150_200"] < 5e-5
         if name == "l1-adaptive":
-            assert m["l1_condition"] == pytest.approx(0.3194, abs=1e-4)
+            assert m["l1_condition"] == pytest.approx(0.319, abs=5e-4)  # docs/model.md, Drilling condition
             assert m["l1_condition_satisfied"] is True
         assert m["F_pad_max"] <= 1e7

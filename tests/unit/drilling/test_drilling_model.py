@@ -45,8 +45,16 @@ def test_f19_numbers():
         (1.0, 5e4, "regularized", -0.0549),
     ],
 )
-def test_cf_readings_match_the_spec_values(K, WOB, reading, cf):
-    assert coefficients(K, WOB, reading)["C_f"] == pytest.approx(cf, rel=2e-3)
+def test_cf_readings_match_the_documented_values(K, WOB, reading, cf):
+    """The closed forms and printed values of docs/model.md, Readings of the flex coefficient."""
+    r = (P.d - P.b) / (P.d - P.c)
+    scale = P.d / (P.b * (P.d - P.c))
+    if reading == "literal":
+        closed = (P.c - P.b) / (K - r) * (P.K_flex / WOB) * scale
+    else:
+        closed = (P.c - P.b) / (K - r * P.K_flex / WOB) * scale
+    assert coefficients(K, WOB, reading)["C_f"] == pytest.approx(closed, rel=1e-12)
+    assert closed == pytest.approx(cf, rel=2e-3)
 
 
 @settings(max_examples=200, deadline=None)
@@ -75,8 +83,20 @@ def test_f18_straight_lines_solve_the_unforced_plant(reading, slope):
     assert np.max(np.abs(sol.y[:, 0] - slope * sol.grid)) < 1e-12
 
 
-def method_of_steps(co: dict, force, s_end: float):
-    """Independent reference: integrate (8.1) interval by interval of length b with solve_ivp."""
+def method_of_steps(co: dict, force, s_end: float, *, V=lambda t: 0.0, b: float = P.b, d: float = P.d):
+    """Independent reference for (8.1) with zero history: solve_ivp between the breakpoints.
+
+    The derivatives of H may jump only at s = i b + j d (a jump at s = 0 travels along the delays), so
+    the interval is cut there (and into pieces no longer than b / 2, so that the delayed values of a
+    piece come from finished pieces), and DOP853 integrates each smooth piece to 1e-13.
+    """
+    cuts = {i * b + j * d for i in range(int(s_end / b) + 1) for j in range(int(s_end / d) + 1)}
+    points = [0.0]
+    for cut in sorted(c for c in cuts if 0.0 < c < s_end) + [s_end]:
+        while cut - points[-1] > b / 2:
+            points.append(points[-1] + b / 2)
+        if cut > points[-1] + 1e-12:
+            points.append(cut)
     pieces: list = []
 
     def H(t: float) -> float:
@@ -87,19 +107,15 @@ def method_of_steps(co: dict, force, s_end: float):
                 return float(dense(t)[0])
         raise AssertionError(t)
 
-    lo = 0.0
     y0 = 0.0
-    while lo < s_end - 1e-12:
-        hi = min(lo + P.b, s_end)
+    for lo, hi in zip(points[:-1], points[1:], strict=True):
 
         def rhs(t, y):
-            return [co["A0"] * y[0] + co["A1"] * H(t - P.b) + co["A2"] * H(t - P.d) + co["B_u"] * force(t)]
+            return [co["A0"] * y[0] + co["A1"] * (H(t - b) - V(t)) + co["A2"] * H(t - d) + co["B_u"] * force(t)]
 
-        sol = solve_ivp(rhs, (lo, hi), [y0], method="DOP853", rtol=1e-13, atol=1e-15, max_step=0.05,
-                        dense_output=True)
+        sol = solve_ivp(rhs, (lo, hi), [y0], method="DOP853", rtol=1e-13, atol=1e-16, dense_output=True)
         pieces.append((lo, hi, sol.sol))
         y0 = float(sol.y[0, -1])
-        lo = hi
     return np.vectorize(H)
 
 
@@ -124,8 +140,50 @@ def test_open_loop_matches_a_method_of_steps_solution(reading):
     assert res.status == "ok"
 
 
+def test_kernel_with_non_integer_delays_converges_with_order_four():
+    """The compiled drilling loop with b/h and d/h no whole numbers: RK4 order 4 against the method of steps.
+
+    Open loop with d = 2.1 b and h = b / (N + 0.3), N = 10, 20, 40, 80: every delayed point lies inside
+    a step, at the same fraction of it at every h, and comes from the cubic Hermite interpolant of the
+    stored history (O(h^4) values, so RK4 keeps order 4 where the solution is smooth). A jump of the
+    k-th derivative of H at s = 0 reappears at s = b, d, ... inside a step, and that one step's
+    quadrature error O(h^(k+1)) caps the global order at k + 1 (a constant F_pad(0) != 0 makes H'
+    jump: order 2, see tests/unit/sim/test_history.py). The forcing here, F_pad = F sin(w_F s) with
+    the actuator displacement V = v sin(w_V s) and v w_V A1 = B_u F w_F, vanishes with its first two
+    derivatives at s = 0, so H and its first three derivatives are continuous there and the
+    breakpoints cost O(h^5) per step: the measured order is 4.
+    """
+    b = P.b
+    d = 2.1 * b
+    geometry = DrillingParams(d=d)
+    co = coefficients(1.0, 5e4, params=geometry)
+    F, w_F, w_V = 1e5, 1.3, 2.1
+    v = co["B_u"] * F * w_F / (co["A1"] * w_V)
+    reference = method_of_steps(
+        co, lambda t: F * math.sin(w_F * t), 5.0, V=lambda t: v * math.sin(w_V * t), b=b, d=d
+    )
+    steps, errors = [], []
+    for n in (10, 20, 40, 80):
+        h = b / (n + 0.3)
+        assert min(abs(q - round(q)) for q in (b / h, d / h)) > 0.25
+        cfg = validate_config(
+            {
+                "plant": {"K_anis": 1.0, "WOB": 5e4, "d": d, "V_amplitude": v, "V_frequency": w_V},
+                "inner": {"controller": "open-loop", "F_amplitude": F, "F_frequency": w_F},
+                "sim": {"duration": math.floor(5.0 / h) * h, "ds": h, "save_every": 1},
+            }
+        )
+        res = simulate_drilling(cfg, "open-loop")
+        steps.append(h)
+        errors.append(float(np.max(np.abs(res["H"] - reference(res["s"])))))
+    h, e = np.array(steps), np.array(errors)
+    orders = np.log(e[:-1] / e[1:]) / np.log(h[:-1] / h[1:])
+    assert np.all(np.abs(orders - 4.0) < 0.2), (orders, errors)
+    assert errors[-1] < 1e-9
+
+
 def test_actuator_displacement_term_is_restored():
-    # with F_pad = 0 and a constant V, H is driven by -A1 V = (1 + C_f) V / b (SPEC erratum (8.3)-(8.4))
+    # with F_pad = 0 and a constant V, H is driven by -A1 V = (1 + C_f) V / b (docs/errata.md, chapter 8)
     V = 0.01
     cfg = validate_config(
         {
@@ -156,7 +214,9 @@ def test_time_varying_parameter_reaching_the_singularity_diverges():
             "plant": {"cf_formula": "literal"},
             "uncertainty": {"K_anis": {"kind": "gauss", "mean": 1.8, "sd": 0.4, "lo": 1.0, "hi": 3.0}},
             "inner": {"controller": "ii-adaptive"},
-            "sim": {"duration": 200.0, "save_every": 100},
+            # seed 2: a realisation whose K_anis starts above the pole and crosses it mid-run
+            # (others start next to it and lose tracking at once, or start on it)
+            "sim": {"duration": 200.0, "save_every": 100, "seed": 2},
         }
     )
     res = simulate_drilling(cfg, "ii-adaptive")

@@ -1,4 +1,4 @@
-"""Drilling run directories, figures and the C_f reading table."""
+"""Drilling runs through the shared scenario machinery: run directories, figures, metrics, the C_f table."""
 
 from __future__ import annotations
 
@@ -7,15 +7,17 @@ import json
 import numpy as np
 import pandas as pd
 
-from iicontrol.drilling.scenario import run_drilling_scenario
-from iicontrol.drilling.tables import cf_reading_table
+from iicontrol.drilling.simulate import simulate_drilling
+from iicontrol.experiments.drilling import cf_reading_table
+from iicontrol.experiments.registry import run_scenario
+from iicontrol.scenarios.registry import load_scenario
 
 
 def test_run_directory_and_figures(tmp_path):
     out = tmp_path / "ch8-ii-case2"
-    results = run_drilling_scenario("ch8-ii-case2", overrides={"sim.duration": 10.0}, out_dir=out)
-    assert set(results) == {"ii-adaptive", "matched"}
-    for variant in results:
+    run_scenario("ch8-ii-case2", overrides={"sim.duration": 10.0}, out=out)
+    assert {p.name for p in out.iterdir() if p.is_dir()} == {"ii-adaptive", "matched", "figures"}
+    for variant in ("ii-adaptive", "matched"):
         d = out / variant
         assert (d / "config.toml").is_file() and (d / "metrics.json").is_file()
         frame = pd.read_parquet(d / "timeseries.parquet")
@@ -30,8 +32,8 @@ def test_run_directory_and_figures(tmp_path):
 
 
 def test_effort_metric_is_the_trapezoid_of_f_pad_squared():
-    res = run_drilling_scenario("ch8-l1-nominal", overrides={"sim.duration": 20.0, "sim.save_every": 1})
-    r = res["l1-adaptive"]
+    cfg = load_scenario("ch8-l1-nominal").validate("l1-adaptive", {"sim.duration": 20.0, "sim.save_every": 1})
+    r = simulate_drilling(cfg, "l1-adaptive")
     assert np.isclose(r.metrics["effort_F_pad"], np.trapezoid(r["F_pad"] ** 2, r["s"]), rtol=1e-12)
     assert r.metrics["F_pad_max"] == np.max(np.abs(r["F_pad"]))
 

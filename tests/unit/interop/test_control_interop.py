@@ -1,7 +1,7 @@
-"""python-control interop (issue 7 item 4): the plant and the compiled closed loop as NonlinearIOSystems.
+"""python-control interop: the plant and the compiled closed loop as NonlinearIOSystems.
 
 Checks: hover is an equilibrium; ``control.linearize`` at hover gives the closed-form spectrum of
-SPEC 3.1 (six integrators, ``−k_t/m`` three times, ``−k_r/I_x``, ``−k_r/I_y``, ``−k_r/I_z``) and the
+the plant (six integrators, ``−k_t/m`` three times, ``−k_r/I_x``, ``−k_r/I_y``, ``−k_r/I_z``) and the
 closed-form input matrix; the rotor-force input is the thrust/torque input times the mixer (4.15)
 (chain rule); the plant of ``plant_system`` equals the plant block of the compiled closed loop;
 ``control.input_output_response`` of ``closed_loop_system`` agrees with the fixed-step engine.
@@ -16,7 +16,6 @@ import pytest
 
 control = pytest.importorskip("control")
 
-from iicontrol.quadrotor import layout as L  # noqa: E402
 from iicontrol.api import make_config, simulate  # noqa: E402
 from iicontrol.errors import ConfigError  # noqa: E402
 from iicontrol.interop.control import (  # noqa: E402
@@ -27,6 +26,7 @@ from iicontrol.interop.control import (  # noqa: E402
     joint_state_names,
     plant_system,
 )
+from iicontrol.quadrotor import layout as L  # noqa: E402
 from iicontrol.quadrotor import model  # noqa: E402
 from iicontrol.quadrotor.params import QuadrotorParams  # noqa: E402
 
@@ -95,8 +95,8 @@ def test_rotor_force_input_is_the_thrust_input_times_the_mixer():
 
 
 def test_plant_system_equals_the_plant_block_of_the_compiled_closed_loop():
-    """Two compositions of SPEC 3.1: numpy ``plant_derivative`` and the compiled ``closed_loop_rhs``."""
-    from iicontrol.quadrotor.closed_loop import closed_loop_rhs
+    """Two compositions of the plant: numpy ``plant_derivative`` and the compiled ``closed_loop_rhs``."""
+    from iicontrol.quadrotor.closed_loop import closed_loop_rhs, make_work
 
     cfg = make_config(sim__duration=1.0)
     loop = compile_closed_loop(cfg)
@@ -109,11 +109,10 @@ def test_plant_system_equals_the_plant_block_of_the_compiled_closed_loop():
         x = loop.x0.copy()
         x[euler] += rng.normal(0.0, [0.05] * 6 + [0.03] * 3 + [0.05] * 3)
         dx, log = np.zeros(L.STATE_SIZE), np.zeros(L.LOG_SIZE)
-        args = (loop.prm, loop.opt, loop.knots, loop.table, loop.half_dt, np.zeros(5), np.zeros(L.N_PLANT))
-        closed_loop_rhs(0.3, 0.3, x, *args, dx, log, True)
-        if log[L.C_clipped]:
+        closed_loop_rhs(0.3, 0.3, x, loop.inputs, make_work(), dx, log, True)
+        if log[L.C.clipped]:
             continue
-        u = log[[L.C_thrust, L.C_tau_p, L.C_tau_q, L.C_tau_r]]
+        u = log[[L.C.thrust, L.C.tau_p, L.C.tau_q, L.C.tau_r]]
         np.testing.assert_allclose(sys.dynamics(0.3, x[euler], u), dx[euler], rtol=1e-12, atol=1e-12)
         checked += 1
     assert checked >= 10
@@ -129,7 +128,7 @@ def test_input_output_response_agrees_with_the_engine(controller, observer, dura
     On the fastest closed-loop modes (|λ| ≤ 2Λ = 30 s⁻¹, λ·dt = 0.03) RK4's relative error
     constant is (λ·dt)⁴/120 ≈ 7e-9, and the solver adds about rtol; the two agree to ~1e-9
     (measured). A 1e-7 tolerance leaves that margin yet catches any modelling difference (a
-    one-sample lag of Ω alone gives 6.7e-5, SPEC F5).
+    one-sample lag of Ω alone gives 6.7e-5).
     """
     cfg = make_config(sim__duration=duration, inner__controller=controller, observer__kind=observer)
     ref = simulate(cfg)

@@ -1,11 +1,11 @@
-"""Gymnasium environment ``iicontrol/QuadrotorTrack-v0`` (issue 7 item 4).
+"""Gymnasium environment ``iicontrol/QuadrotorTrack-v0``.
 
 API: ``check_env`` passes without a single warning in every mode, through ``gymnasium.make`` after
 importing the module, through the declared entry point and through the ``module:id`` form;
 seeded resets reproduce episodes. Physics: hover is an equilibrium of the torque mode; the
-torque mode agrees with an independent adaptive solver of the numpy plant (SPEC 3.1); the
+torque mode agrees with an independent adaptive solver of the numpy plant; the
 attitude mode's ``ii`` loop gives the closed-form error of (5.19)/F5; divergence ends an
-episode with the SPEC 6.3 reason.
+episode with the engine's exit-status reason.
 """
 
 from __future__ import annotations

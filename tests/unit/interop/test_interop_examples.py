@@ -3,7 +3,7 @@
 * ``own_controller.py`` (the tutorial's own-controller section, under 50 lines): on the exact
   model its Euler PID imposes ``ë + k_d ė + k_p e + k_i ∫e = 0``; the simulated error equals the
   closed-form solution ``expm(A t)`` of that third-order system.
-* ``linearize_hover.py``: the hover spectrum is the closed form of SPEC 3.1 and the LQR brings
+* ``linearize_hover.py``: the hover spectrum is the closed form of docs/model.md, Quadrotor plant and the LQR brings
   the nonlinear plant back to hover.
 * ``gym_pd_agent.py``: a PD policy flies a whole episode of ``iicontrol/QuadrotorTrack-v0``.
 """

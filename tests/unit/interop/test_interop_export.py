@@ -1,4 +1,4 @@
-"""Time-series exports (issue 7 item 4): ``--format csv|parquet|mat`` round trips with the column names.
+"""Time-series exports : ``--format csv|parquet|mat`` round trips with the column names.
 
 ``.mat`` files are read back with ``scipy.io.loadmat``: every column is a variable of the same
 name holding the same numbers. Every name the engine can write is a valid MATLAB identifier, so
@@ -14,10 +14,10 @@ import pandas as pd
 import pytest
 import scipy.io
 
-from iicontrol.quadrotor import layout as L
 from iicontrol.api import make_config, simulate
 from iicontrol.cli import main
 from iicontrol.errors import ConfigError
+from iicontrol.quadrotor import layout as L
 from iicontrol.quadrotor.params import PLANT_PARAM_NAMES
 from iicontrol.sim.result import write_timeseries
 

@@ -1,4 +1,4 @@
-"""Observer equations of SPEC 3.7 in open loop, against independent solvers and closed forms (F12, F13).
+"""Observer equations (docs/model.md, Velocity observers) in open loop, against solvers and closed forms (F12, F13).
 
 The compiled right-hand sides of :mod:`iicontrol.quadrotor.observers` are driven by
 a known translational motion ``ẍ = ū − κ ẋ`` (per axis) and integrated by scipy's
@@ -22,11 +22,14 @@ from iicontrol.quadrotor.observers import (
 )
 from iicontrol.quadrotor.simulate import build_element
 
-KAPPA = 0.95 / 0.52  # k_t/m of Table 4.1, 1/s (SPEC: 1.827)
+KAPPA = 0.95 / 0.52  # k_t/m of Table 4.1, 1/s (1.827)
 
 
 def _prm(make_short_config, **dotted):
-    return build_element(make_short_config(**dotted))[1]
+    """The observer block's parameter view of a configuration."""
+    from iicontrol.quadrotor.layout import P
+
+    return build_element(make_short_config(**dotted))[1][P.observer :]
 
 
 def _u_bar(t: float) -> np.ndarray:
@@ -58,12 +61,12 @@ def test_f13_gains_agree_with_python_control_place(poles):
 
 
 def test_config_fills_the_luenberger_gains_from_the_poles(make_short_config):
-    from iicontrol.quadrotor import layout as L
+    from iicontrol.quadrotor.observers import LB
 
     prm = _prm(make_short_config, **{"observer.kind": "luenberger", "observer.poles": [8.0, 12.0]})
     l1, l2 = luenberger_gains(8.0, 12.0, KAPPA)
-    np.testing.assert_allclose(prm[L.PARAM_SLICES["obs_l1"]], l1)
-    np.testing.assert_allclose(prm[L.PARAM_SLICES["obs_l2"]], l2)
+    np.testing.assert_allclose(prm[LB.l1 : LB.l1 + 3], l1)
+    np.testing.assert_allclose(prm[LB.l2 : LB.l2 + 3], l2)
 
 
 def _ii_open_loop(prm, kappa_true, kappa_hat, x0, v0, T, u_fun):
@@ -77,7 +80,7 @@ def _ii_open_loop(prm, kappa_true, kappa_hat, x0, v0, T, u_fun):
         dxi = np.array(ii_observer_derivative(prm, kappa_hat, zeta, u))
         return np.concatenate([v, u - kappa_true * v, dxi])
 
-    s0 = np.concatenate([x0, v0, -lam * x0])  # ξ(0) = −λ y(0): ζ̂(0) = 0 (SPEC 6.11)
+    s0 = np.concatenate([x0, v0, -lam * x0])  # ξ(0) = −λ y(0): ζ̂(0) = 0 (docs/model.md, Initial states)
     t_eval = np.linspace(0.0, T, 201)
     sol = solve_ivp(rhs, (0.0, T), s0, t_eval=t_eval, rtol=1e-11, atol=1e-12, method="DOP853")
     zeta = sol.y[6:9] + lam[:, None] * sol.y[0:3]
@@ -85,9 +88,9 @@ def _ii_open_loop(prm, kappa_true, kappa_hat, x0, v0, T, u_fun):
 
 
 def _lam_slice():
-    from iicontrol.quadrotor import layout as L
+    from iicontrol.quadrotor.observers import LB
 
-    return L.PARAM_SLICES["obs_lambda"]
+    return slice(LB.lambda_, LB.lambda_ + 3)
 
 
 @pytest.mark.parametrize("lam", [5.0, 1.0, 20.0])
@@ -100,7 +103,7 @@ def test_f12_error_decays_exactly_at_lambda_plus_kappa_for_any_input(make_short_
 
 
 def test_f12_printed_observer_would_be_biased_but_the_corrected_one_is_not(make_short_config):
-    """SPEC chapter 6 erratum (6.16): the printed law ξ̇ = −(1 + κ)(ξ + λy) + ū leaves ż = −(1+κ)z + (λ−1)ζ."""
+    """Erratum (6.16) (docs/errata.md): the printed law ξ̇ = −(1 + κ)(ξ + λy) + ū leaves ż = −(1+κ)z + (λ−1)ζ."""
     prm = _prm(make_short_config, **{"observer.kind": "ii", "observer.lambda": 5.0})
     v = np.array([0.4, -0.3, 0.2])
     t, z = _ii_open_loop(prm, KAPPA, KAPPA, np.zeros(3), v, 8.0, lambda t: KAPPA * v)  # constant velocity
@@ -131,7 +134,7 @@ def test_f13_luenberger_error_follows_the_matrix_exponential(make_short_config):
         d1, d2 = luenberger_derivative(prm, KAPPA, xh, x, u)
         return np.concatenate([v, u - KAPPA * v, d1, d2])
 
-    s0 = np.concatenate([x0, v0, x0, np.zeros(3)])  # x̂(0) = (y(0), 0) (SPEC 6.11)
+    s0 = np.concatenate([x0, v0, x0, np.zeros(3)])  # x̂(0) = (y(0), 0) (docs/model.md, Initial states)
     T = 1.5
     sol = solve_ivp(rhs, (0.0, T), s0, t_eval=np.linspace(0, T, 61), rtol=1e-11, atol=1e-12, method="DOP853")
     A, _, C = luenberger_matrices(KAPPA)
@@ -143,7 +146,7 @@ def test_f13_luenberger_error_follows_the_matrix_exponential(make_short_config):
         np.testing.assert_allclose(got, expected, atol=1e-9)
 
 
-def test_transfer_functions_of_spec_chapter_6():
+def test_transfer_functions_of_the_chapter_6_observers():
     """y → ζ̂ of I&I is λs/(s + λ + κ) (direct feedthrough λ); Luenberger's y → x̂2 is strictly proper."""
     lam = 5.0
     s = 1j * np.array([0.1, 1.0, 10.0, 1e3, 1e6])

@@ -1,4 +1,6 @@
-"""Observers inside the compiled closed loop (SPEC 3.7, 3.13): F12, F13, noise gains, status, determinism.
+"""Observers inside the compiled closed loop: F12, F13, noise gains, status, determinism.
+
+The observers are those of docs/model.md, Velocity observers, wired as in Closed-loop wiring.
 
 Noise statistics are compared with the exact stationary variance of the error
 equations driven by the held (zero-order-hold) measurement noise, computed here
@@ -162,7 +164,7 @@ def test_luenberger_noise_gain_matches_the_held_noise_variance(make_short_config
 
 
 def test_luenberger_error_std_scales_with_the_root_of_the_sample_period(make_short_config):
-    """SPEC section 2: Luenberger error std ∝ sqrt(T_s); the I&I error std ≈ λσ does not change."""
+    """docs/model.md, Position sensor: Luenberger error std ∝ sqrt(T_s); the I&I error std ≈ λσ does not change."""
     cfgs = [
         _noisy(make_short_config, kind, **{"sensor.rate": rate})
         for kind in ("luenberger", "ii")
@@ -178,7 +180,7 @@ def test_observers_keep_the_loop_ok_and_bounded(make_short_config, kind):
     (m,) = _metrics([_noisy(make_short_config, kind)])
     assert m["status"] == "ok"
     assert m["clipped_steps"] == 0
-    assert m["pos_err_max_20_30"] < 5e-3  # state feedback: 1.3e-3 m (SPEC 3.4)
+    assert m["pos_err_max_20_30"] < 5e-3  # state feedback: 1.3e-3 m (docs/model.md, Tracking differentiator)
     assert max(m["vel_est_err_rms"]) < 0.06
 
 

@@ -10,7 +10,7 @@ import pytest
 
 from iicontrol.plots import quadrotor, sets
 from iicontrol.plots._common import decimate
-from iicontrol.plots.runs import plot_run, run_figure_stems
+from iicontrol.plots.runs import draw_run_figures, plot_run, run_figure_stems
 from iicontrol.sim.result import Result
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -141,7 +141,7 @@ def test_set_writes_every_figure(set_outputs, set_name: str) -> None:
 
 def test_diverged_run_is_marked(set_outputs) -> None:
     out, _ = set_outputs["chapter5_uncertain"]  # backstepping diverges there
-    for stem in ("euler_angles", "control_inputs", "path_3d", "path_yz"):
+    for stem in ("euler_angles", "control_inputs", "path_3d", "path_yz"):  # t[250] = 250 · 10/399 s
         assert "backstepping: diverged (non-finite state) at t = 6.266 s" in (out / f"{stem}.svg").read_text()
     _, paths = set_outputs["chapter5_comparison"]
     assert "diverged" not in paths[1].read_text()
@@ -162,6 +162,7 @@ def test_only_diverged_run_is_drawn(tmp_path: Path) -> None:
     stems = ("path_xy", "rotor_forces")
     paths = sets.draw_figures({"backstepping": run}, tmp_path, "", stems)
     check_written(paths, tmp_path, stems)
+    # t[5] = 5 · 10/399 s
     assert "diverged (non-finite state) at t = 0.125 s" in (tmp_path / "path_xy.svg").read_text()
 
 
@@ -203,8 +204,11 @@ def test_plot_run_adds_estimate_figures(tmp_path: Path) -> None:
     assert plot_run(drilling, tmp_path / "drilling") == []
 
 
-def test_result_save_with_figures(tmp_path: Path) -> None:
-    directory = make_run("ii").save(tmp_path / "run", fmt="csv", figures=True)
+def test_a_result_writes_data_and_the_caller_draws_its_figures(tmp_path: Path) -> None:
+    result = make_run("ii")
+    directory = result.save(tmp_path / "run", fmt="csv")
+    assert sorted(p.name for p in directory.iterdir()) == ["config.toml", "metrics.json", "timeseries.csv"]
+    draw_run_figures(result, directory / "figures")
     stems = ("path_3d", "euler_angles", "control_inputs")
     check_written(
         sorted((directory / "figures").iterdir(), key=lambda p: (stems.index(p.stem), p.suffix)),

@@ -1,4 +1,4 @@
-"""Control laws against the closed forms of SPEC section 4: F2-F6, F9, F10."""
+"""Control laws against the closed forms of docs/model.md, Exact checks: F2-F6, F9, F10."""
 
 from __future__ import annotations
 
@@ -10,8 +10,9 @@ from scipy.integrate import solve_ivp
 
 from iicontrol.api import simulate
 from iicontrol.quadrotor import model
-from iicontrol.quadrotor.attitude_backstepping import backstepping_torque
+from iicontrol.quadrotor.controllers import backstepping
 from iicontrol.quadrotor.differentiator import differentiator_acceleration
+from iicontrol.quadrotor.layout import P
 from iicontrol.quadrotor.position import desired_force_direction, extract_attitude, thrust_command
 from iicontrol.quadrotor.simulate import build_element
 
@@ -40,7 +41,7 @@ def test_extracted_attitude_points_the_thrust_along_u_prime(make_short_config):
         phi_d, theta_d = extract_attitude(*u, psi_d)
         axis = model.rotation_matrix(phi_d, theta_d, psi_d) @ np.array([0.0, 0.0, 1.0])
         np.testing.assert_allclose(axis, u / np.linalg.norm(u), atol=1e-12)
-        assert thrust_command(prm, phi_d, theta_d, psi_d, *u) == pytest.approx(
+        assert thrust_command(prm[P.nominal :], phi_d, theta_d, psi_d, *u) == pytest.approx(
             m * np.linalg.norm(u), rel=1e-12
         )
 
@@ -48,9 +49,9 @@ def test_extracted_attitude_points_the_thrust_along_u_prime(make_short_config):
 def test_hover_command_is_level_with_weight_thrust(make_short_config):
     prm = build_element(make_short_config())[1]
     p = (0.2, -0.4, 3.0)
-    u = desired_force_direction(prm, p, (0.0,) * 3, (0.0,) * 3, p, (0.0,) * 3)
+    u = desired_force_direction(prm[P.outer :], prm[P.nominal :], p, (0.0,) * 3, (0.0,) * 3, p, (0.0,) * 3)
     assert extract_attitude(*u, 0.0) == (0.0, 0.0)
-    assert thrust_command(prm, 0.0, 0.0, 0.0, *u) == pytest.approx(5.096, abs=1e-12)
+    assert thrust_command(prm[P.nominal :], 0.0, 0.0, 0.0, *u) == pytest.approx(5.096, abs=1e-12)
 
 
 # --------------------------------------------------------------------------- F3
@@ -204,7 +205,8 @@ def test_backstepping_lyapunov_identities_hold_pointwise(make_short_config, seed
     rng = np.random.default_rng(100 + seed)
     g1, g2, tt = rng.uniform(1, 30, 3), rng.uniform(1, 30, 3), rng.uniform(5, 80, 3)
     cfg = make_short_config(
-        **{"inner.Gamma1": g1.tolist(), "inner.Gamma2": g2.tolist(), "inner.T": tt.tolist()}
+        **{"inner.controller": "backstepping", "inner.Gamma1": g1.tolist(), "inner.Gamma2": g2.tolist()},
+        **{"inner.T": tt.tolist()},
     )
     prm = build_element(cfg)[1]
     p = cfg.plant
@@ -214,7 +216,8 @@ def test_backstepping_lyapunov_identities_hold_pointwise(make_short_config, seed
         nu, eta_d, eta_d_dot, nu_d, eps = (rng.normal(size=3) for _ in range(5))
         omega = rng.uniform(-400, 400)
         tau0, nu_d_dot, eps_dot = (
-            np.array(v) for v in backstepping_torque(prm, eta, nu, eta_d, eta_d_dot, nu_d, eps)
+            np.array(v)
+            for v in backstepping.torque(prm[P.controller :], prm[P.nominal :], eta, nu, eta_d, eta_d_dot, nu_d, eps)
         )
         tau = tau0 + p.I_R * omega * np.array([nu[1], -nu[0], 0.0])  # gyroscopic term added by the loop
         drift = np.array(model.rotational_drift(*nu, omega, p.I_x, p.I_y, p.I_z, p.I_R, p.k_r))
@@ -239,7 +242,7 @@ LAMBDAS = np.array([15.0, 8.0, 40.0])
 
 def _td_trajectory(prm, command, t):
     def rhs(tt, s):
-        return np.concatenate([s[3:], differentiator_acceleration(prm, s[:3], s[3:], command(tt))])
+        return np.concatenate([s[3:], differentiator_acceleration(prm[P.differentiator :], s[:3], s[3:], command(tt))])
 
     return solve_ivp(rhs, (0, t[-1]), np.zeros(6), t_eval=t, rtol=1e-12, atol=1e-13).y
 

@@ -1,4 +1,4 @@
-"""Physics of the quadrotor model (SPEC 3.1, F1, F2): equilibria, closed forms, invariants, mixer."""
+"""Physics of the quadrotor model ((4.1)-(4.15); checks F1, F2): equilibria, closed forms, invariants, mixer."""
 
 from __future__ import annotations
 
@@ -195,7 +195,7 @@ def test_quaternion_helpers_match_zyx_rotation(eta):
 
 
 def test_quaternion_and_euler_plants_agree_to_integration_accuracy(make_short_config):
-    """Same closed loop with the attitude integrated as Euler angles or as a unit quaternion (SPEC 6.3)."""
+    """Same closed loop with the attitude integrated as Euler angles or as a unit quaternion."""
     names = ("x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r", "tau_p", "tau_q", "tau_r")
     start = {"initial.attitude": [0.05, -0.05, 0.01], "initial.position": [1.05, 0.05, -0.05]}
     start["initial.body_rates"] = [0.2, -0.1, 0.02]
@@ -251,6 +251,7 @@ def test_mixer_spec_example_and_literal_table_value():
     assert P0.d_y == pytest.approx(0.02396, abs=5e-6)
     thrust = P0.m * P0.g
     f = model.mixer_inverse(0.05, -0.05, 0.01, thrust, P0.l, P0.d_y)
+    # (4.15) by hand: f = u_T/4 ∓ τ_p,q/(2l) ± τ_r/(4 d_y) = 1.274 ∓ 0.122 ± 0.104 N
     np.testing.assert_allclose(f, (1.256, 1.292, 1.500, 1.048), atol=6e-4)
     literal = model.mixer_inverse(0.05, -0.05, 0.01, thrust, P0.l, 7.5e-7)
     np.testing.assert_allclose(literal, (3334, -3332, 3335, -3332), atol=0.6)

@@ -9,8 +9,8 @@ import iicontrol.quadrotor.python_loop as python_loop
 from iicontrol import api
 from iicontrol.api import make_config, simulate
 from iicontrol.errors import ConfigError
-from iicontrol.quadrotor.attitude_backstepping import backstepping_torque
-from iicontrol.quadrotor.attitude_ii import ii_torque
+from iicontrol.quadrotor.controllers import backstepping, ii
+from iicontrol.quadrotor.layout import P
 from iicontrol.quadrotor.python_loop import AttitudeController, simulate_python
 from iicontrol.quadrotor.references import Helix
 from iicontrol.quadrotor.simulate import build_element
@@ -19,20 +19,23 @@ COMPARED = (
     "x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r", "phi_ref", "theta_ref", "psi_ref",
     "thrust", "tau_p", "tau_q", "tau_r", "f1", "f2", "f3", "f4", "omega1", "Omega", "X1_phi", "X2_theta",
 )  # fmt: skip
+#: Python path vs compiled engine, relative to each column's scale (measured: <= 1e-14).
+AGREEMENT = 1e-12
 
 
 class IIWrapper:
-    """The built-in ``ii`` law (SPEC 3.5A) in Python: ii_torque plus the gyroscopic term I_R(ν2×e3)Ω."""
+    """The built-in ``ii`` law in Python: ``ii.torque`` plus the gyroscopic term I_R(ν2×e3)Ω."""
 
     def __init__(self, cfg):
-        self.prm = build_element(cfg)[1]
+        prm = build_element(cfg)[1]
+        self.gains, self.nominal = prm[P.controller :], prm[P.nominal :]
         self.i_r = cfg.plant.I_R
 
     def initial_state(self, x0):
         return np.zeros(0)
 
     def output(self, t, xc, y, ref):
-        tau, _ = ii_torque(self.prm, y.eta, y.nu, ref.eta_d, ref.rate, ref.acceleration)
+        tau, _ = ii.torque(self.gains, self.nominal, y.eta, y.nu, ref.eta_d, ref.rate, ref.acceleration)
         return (tau[0] + self.i_r * y.nu[1] * y.Omega, tau[1] - self.i_r * y.nu[0] * y.Omega, tau[2])
 
     def derivative(self, t, xc, y, ref):
@@ -40,7 +43,7 @@ class IIWrapper:
 
 
 class BacksteppingWrapper(IIWrapper):
-    """Command-filtered backstepping (SPEC 3.6) with its states ν2d, ε held by the Python loop."""
+    """Command-filtered backstepping (5.32) with its states ν2d, ε held by the Python loop."""
 
     state_names = ("nu2d_p", "nu2d_q", "nu2d_r", "eps_phi", "eps_theta", "eps_psi")
 
@@ -48,7 +51,9 @@ class BacksteppingWrapper(IIWrapper):
         return np.zeros(6)
 
     def _law(self, xc, y, ref):
-        return backstepping_torque(self.prm, y.eta, y.nu, ref.eta_d, ref.rate, tuple(xc[:3]), tuple(xc[3:]))
+        return backstepping.torque(
+            self.gains, self.nominal, y.eta, y.nu, ref.eta_d, ref.rate, tuple(xc[:3]), tuple(xc[3:])
+        )
 
     def output(self, t, xc, y, ref):
         tau = self._law(xc, y, ref)[0]
@@ -59,25 +64,50 @@ class BacksteppingWrapper(IIWrapper):
         return np.concatenate([nu_d_dot, eps_dot])
 
 
+def assert_agrees(python, compiled, names):
+    for name in names:
+        scale = max(1.0, np.abs(compiled[name]).max())
+        np.testing.assert_allclose(python[name], compiled[name], atol=AGREEMENT * scale, rtol=0, err_msg=name)
+
+
+SETPOINT = {"reference.kind": "setpoint", "reference.position": [0.5, -0.3, 1.0]}
 CASES = {
     "nominal": ("ii", {}),
     "noisy": (
         "ii",
         {
             "sensor.position_sigma": 0.01,
+            "sensor.attitude_sigma": 0.002,
+            "sensor.body_rate_sigma": 0.01,
             "observer.kind": "ii",
             "disturbance.kind": "uniform",
             "sim.seed": 4,
             "uncertainty.k_r.amplitude": 0.5,
             "uncertainty.k_r.frequency": 2.0,
         },
-    ),  # fmt: skip
+    ),
+    "gauss-uncertainty-heun": (
+        "ii",
+        {
+            "uncertainty.I_x.kind": "gauss", "uncertainty.I_x.amplitude": 0.2, "uncertainty.m.kind": "offset",
+            "uncertainty.m.amplitude": 0.05, "disturbance.kind": "constant", "disturbance.offset": [0.2, 0.0, -0.1],
+            "sim.integrator": "heun", "plant.omega_sign": "physical",
+        },
+    ),
     "sampled-quaternion": ("ii", {"sim.control": "sampled", "plant.attitude": "quaternion"}),
+    "setpoint-luenberger": ("ii", {**SETPOINT, "observer.kind": "luenberger", "sensor.position_sigma": 0.005}),
+    "setpoint-analytic-attitude": (
+        "ii",
+        {
+            **SETPOINT, "inner.attitude_reference": "analytic", "inner.att_offset": [0.05, -0.04, 0.1],
+            "inner.att_amplitude": [0.1, 0.05, 0.0], "inner.att_frequency": [3.0, 2.0, 0.0],
+        },
+    ),
     "backstepping-luenberger": (
         "backstepping",
         {"observer.kind": "luenberger", "sensor.position_sigma": 0.01, "initial.position": [1.2, 0, 0]},
     ),
-}
+}  # fmt: skip
 
 
 @pytest.mark.parametrize("case", list(CASES))
@@ -91,15 +121,16 @@ def test_python_wrapper_reproduces_the_compiled_engine(case):
     python = simulate_python(cfg, wrapper)
     assert python.status == compiled.status == "ok"
     assert len(python["t"]) == len(compiled["t"]) == 1001
-    for name in COMPARED + (("x_hat", "vx_hat") if cfg.observer.kind != "none" else ()):
-        scale = max(1.0, np.abs(compiled[name]).max())
-        np.testing.assert_allclose(python[name], compiled[name], atol=1e-10 * scale, rtol=0, err_msg=name)
+    shown = [name for name in compiled.columns if name in python.columns]
+    assert set(COMPARED) <= set(shown)
+    assert cfg.observer.kind == "none" or {"x_hat", "vx_hat", "x_meas"} <= set(shown)
+    assert_agrees(python, compiled, shown)
     if controller == "backstepping":
         for name in BacksteppingWrapper.state_names:
-            np.testing.assert_allclose(python[name], compiled[name], atol=1e-10, rtol=0, err_msg=name)
+            np.testing.assert_allclose(python[name], compiled[name], atol=AGREEMENT, rtol=0, err_msg=name)
     for key in ("pos_err_rms", "att_err_rms", "effort_tau", "clipped_steps"):
-        assert python.metrics[key] == pytest.approx(compiled.metrics[key], rel=1e-8, abs=1e-12)
-    assert python.config["extra"]["python_controller"].endswith("Wrapper")
+        assert python.metrics[key] == pytest.approx(compiled.metrics[key], rel=AGREEMENT, abs=1e-15)
+    assert python.extras["python_controller"].endswith("Wrapper")
 
 
 def test_python_path_follows_a_user_trajectory_like_the_engine():
@@ -107,9 +138,7 @@ def test_python_path_follows_a_user_trajectory_like_the_engine():
     line = Helix(radius=0.5, omega=1.0, climb_rate=-0.2, yaw=0.3)
     compiled = api.simulate(cfg, trajectory=line)
     python = simulate_python(cfg, IIWrapper(cfg), trajectory=line)
-    for name in COMPARED:
-        scale = max(1.0, np.abs(compiled[name]).max())
-        np.testing.assert_allclose(python[name], compiled[name], atol=1e-10 * scale, rtol=0, err_msg=name)
+    assert_agrees(python, compiled, COMPARED + ("x_ref", "vx_ref", "z_ref"))
     np.testing.assert_allclose(python["psi_ref"], 0.3, atol=1e-15)
 
 

@@ -1,4 +1,4 @@
-"""Scenario schema (SPEC 6.13): errors name the field, scalar vectors, dotted overrides, TOML literals."""
+"""Scenario schema: errors name the field, scalar vectors, dotted overrides, TOML literals."""
 
 from __future__ import annotations
 
@@ -8,13 +8,8 @@ import tomllib
 import pytest
 
 from iicontrol.errors import ConfigError
-from iicontrol.quadrotor.config import (
-    QuadrotorConfig,
-    apply_overrides,
-    parse_assignment,
-    parse_value,
-    validate_quadrotor,
-)
+from iicontrol.overrides import apply_overrides, parse_assignment, parse_value
+from iicontrol.quadrotor.config import QuadrotorConfig, validate_quadrotor
 from iicontrol.scenarios.registry import load_scenario
 from iicontrol.sim.result import write_config_toml
 
@@ -68,7 +63,7 @@ def test_several_errors_are_reported_together():
     assert "\n" not in str(info.value)
 
 
-def test_defaults_are_the_binding_spec_values():
+def test_defaults_are_the_pinned_defaults():
     cfg = validate_quadrotor({})
     assert (cfg.sim.duration, cfg.sim.dt, cfg.sim.integrator, cfg.sim.control) == (
         30.0,

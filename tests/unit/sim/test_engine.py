@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from iicontrol.quadrotor import layout as L
 from iicontrol.api import make_config, simulate
+from iicontrol.quadrotor import layout as L
 from iicontrol.quadrotor.simulate import run_kernel
 
 STATE_COLUMNS = ("x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r")
@@ -43,7 +43,7 @@ def test_batch_equals_loop_of_single_runs(make_short_config):
     np.testing.assert_array_equal(reverse.timeseries[::-1], batch.timeseries)
     np.testing.assert_array_equal(reverse.metrics[::-1], batch.metrics)
     # the elements really differ
-    assert len({float(ts[-1, L.C["x"]]) for ts in batch.timeseries}) == len(configs)
+    assert len({float(ts[-1, L.C.x]) for ts in batch.timeseries}) == len(configs)
 
 
 def test_same_seed_same_numbers_other_seed_other_numbers(make_short_config):
@@ -53,7 +53,7 @@ def test_same_seed_same_numbers_other_seed_other_numbers(make_short_config):
     np.testing.assert_array_equal(runs.metrics[0], runs.metrics[1])
     assert not np.array_equal(runs.timeseries[0], runs.timeseries[2])
     # the plant state, not only the measurement, depends on the seed
-    assert np.abs(runs.timeseries[0][:, L.C["x"]] - runs.timeseries[2][:, L.C["x"]]).max() > 1e-6
+    assert np.abs(runs.timeseries[0][:, L.C.x] - runs.timeseries[2][:, L.C.x]).max() > 1e-6
 
 
 def test_sensor_noise_is_held_gaussian_with_the_configured_sigma(make_short_config):
@@ -203,7 +203,7 @@ def test_sampled_control_differs_from_continuous_by_order_dt():
 
 @pytest.mark.parametrize("controller", ["ii", "backstepping"])
 def test_rk4_closed_loop_converges_with_order_four(controller):
-    """Continuous control: the joint state (plant, TD, controller) converges at RK4's order (SPEC 6.5)."""
+    """Continuous control: the joint state (plant, TD, controller) converges at RK4's order."""
     reference = _final_state(
         simulate(make_config("ch5-nominal", controller, sim__duration=2.0, sim__dt=2.5e-4, sim__save_every=8))
     )

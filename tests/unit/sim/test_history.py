@@ -15,7 +15,6 @@ from iicontrol.sim.history import (
     integrate_dde,
     integrate_linear_dde,
     make_history,
-    rk_tableau,
 )
 
 
@@ -91,6 +90,70 @@ def test_non_aligned_delay_keeps_order_four_on_a_smooth_solution():
     assert errs[-1] < 1e-9
 
 
+def observed_orders(steps: list[float], errors: list[float]) -> np.ndarray:
+    """Observed orders log(e_i / e_{i+1}) / log(h_i / h_{i+1}) of successive refinements."""
+    h, e = np.asarray(steps), np.asarray(errors)
+    return np.log(e[:-1] / e[1:]) / np.log(h[:-1] / h[1:])
+
+
+def test_non_integer_delay_smooth_solution_converges_with_order_four():
+    """x' = a x(t) + c x(t - tau) with tau/h non-integer at every step size: observed order 4.
+
+    The exact solution is x = exp(lam t) for a = lam - c exp(-lam tau), with the consistent history
+    exp(lam t) on [-tau, 0], so the solution is smooth across t = 0 and no breakpoint exists. Each RK
+    stage then reads its delayed value from the cubic Hermite interpolant of two stored step points,
+    whose error is O(h^4) (the stored values and derivatives are themselves O(h^4) accurate); it
+    enters the right-hand side, is multiplied by h in the step and summed over 1/h steps, so it
+    adds O(h^4) to the global error and RK4 keeps its order 4. The delay lies at a different
+    fraction of a step at every h (tau n = 5.66, 11.31, ...), so the interpolation, not a grid point,
+    supplies every delayed value.
+    """
+    tau, lam, c = math.sqrt(2.0) / 2.0, -0.7, -1.2
+    a = lam - c * math.exp(-lam * tau)
+    steps, errors = [], []
+    for n in (8, 16, 32, 64, 128):
+        h = 1.0 / n
+        assert abs(tau / h - round(tau / h)) > 0.1  # no whole number of steps
+        sol = integrate_linear_dde(
+            [[a]], [[[c]]], [tau], [1.0], h=h, n_steps=6 * n, history=lambda s: np.exp(lam * s),
+            history_derivative=lambda s: lam * np.exp(lam * s),
+        )
+        steps.append(h)
+        errors.append(np.max(np.abs(sol.y[:, 0] - np.exp(lam * sol.grid))))
+    orders = observed_orders(steps, errors)
+    assert np.all(np.abs(orders - 4.0) < 0.15), orders
+    assert errors[-1] < 1e-9
+
+
+def test_non_integer_delay_with_a_jump_at_zero_converges_with_order_two():
+    """x' = -x(t - tau), x = 1 on [-tau, 0]: the unit-delay solution shifted to a non-integer delay.
+
+    Exact (method of steps): x = 1 - t on [0, tau] and 1 - t + (t - tau)^2 / 2 on [tau, 2 tau]. The
+    derivative jumps at t = 0 (0 in the history, -1 after), so the right-hand side -x(t - tau) has a
+    kink at t = tau. The integrator does not locate breakpoints: when tau is no whole number of
+    steps the kink falls inside one step, whose quadrature error is O(h^2) (RK4 integrates this
+    right-hand side of t alone with Simpson's rule), and that one step sets the global order to 2.
+    The delayed values themselves stay exact (x is piecewise linear there and each side of t = 0
+    is a separate Hermite segment). This is why the drilling scenarios choose the step so that the
+    delays b and d are whole numbers of steps (where the same problem is exact to rounding, see
+    ``test_unit_delay_matches_the_exact_pieces_on_0_3``). The steps h = tau / (N + 1/2), N doubling,
+    keep the kink in the middle of its step, so the error constant is the same at every h.
+    """
+    tau = 1.0 / math.sqrt(2.0)
+    steps, errors = [], []
+    for n in (8, 16, 32, 64, 128):
+        h = tau / (n + 0.5)
+        sol = integrate_linear_dde(
+            [[0.0]], [[[-1.0]]], [tau], [1.0], h=h, n_steps=int(2 * tau / h), history=1.0, var="t"
+        )
+        t = sol.grid
+        exact = np.where(t <= tau, 1.0 - t, 1.0 - t + (t - tau) ** 2 / 2.0)
+        steps.append(h)
+        errors.append(np.max(np.abs(sol.y[:, 0] - exact)))
+    orders = observed_orders(steps, errors)
+    assert np.all(np.abs(orders - 2.0) < 0.05), orders
+
+
 def test_callable_history_with_numerical_derivative():
     # x' = -x(t-1), history cos t on [-1, 0], x(0) = 1: on [0, 1] x = 1 - sin(t-1) - sin(1)
     sol = integrate_linear_dde(
@@ -142,17 +205,9 @@ def test_hermite_is_exact_for_cubics():
         assert d == pytest.approx(dp(theta * h), abs=1e-13)
 
 
-@pytest.mark.parametrize("method", ["rk4", "heun", "euler"])
-def test_tableaus_are_consistent(method):
-    a, b, c = rk_tableau(method)
-    assert b.sum() == pytest.approx(1.0)
-    assert np.allclose(a.sum(axis=1), c)
-    assert np.all(np.triu(a) == 0.0)
-
-
 def test_unknown_scheme_is_a_config_error():
     with pytest.raises(ConfigError, match="sim.integrator: unknown scheme 'rk45'"):
-        rk_tableau("rk45")
+        unit_delay(0.1, 10, method="rk45")
 
 
 def test_step_larger_than_the_smallest_delay_is_a_config_error():

@@ -1,4 +1,4 @@
-"""Butcher tableaus: order conditions, stability polynomials, empirical order on y' = Ay against expm."""
+"""Butcher tableaus and the shared RK stage routines: order conditions, stability, empirical order against expm."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import pytest
 from scipy.linalg import expm
 
 from iicontrol.errors import ConfigError
+from iicontrol.sim.rk import combine, stage_state
 from iicontrol.sim.tableau import TABLEAUS, get_tableau
 
 ORDERS = {"euler": 1, "heun": 2, "rk4": 4}
@@ -55,14 +56,43 @@ def test_unknown_scheme_names_the_field():
 
 
 def _integrate(tab, a_mat: np.ndarray, y0: np.ndarray, t_end: float, n: int) -> np.ndarray:
+    """Fixed-step integration of y' = Ay with the engines' compiled stage routines (iicontrol.sim.rk)."""
     h = t_end / n
     y = y0.copy()
     k = np.zeros((tab.stages, y0.size))
+    acc = np.zeros(y0.size)
     for _ in range(n):
-        for s in range(tab.stages):
-            k[s] = a_mat @ (y + h * (tab.a[s, :s] @ k[:s]))
-        y = y + h * (tab.b @ k)
+        k[0] = a_mat @ y
+        for s in range(1, tab.stages):
+            stage_state(y, k, tab.a, s, h, y.size, acc)
+            k[s] = a_mat @ acc
+        combine(y, k, tab.b, h, y.size, acc)
     return y
+
+
+@pytest.mark.parametrize("name", sorted(TABLEAUS))
+def test_stage_routines_keep_their_summation_order_and_leave_unused_components(name):
+    """X_s = x + h (Σ_j a_sj k_j), j in order, over the first n components; the rest untouched."""
+    tab = get_tableau(name)
+    rng = np.random.default_rng(3)
+    x, k, h, n = rng.normal(size=7), rng.normal(size=(tab.stages, 7)), 1e-3, 5
+    for s in range(1, tab.stages):
+        acc = np.full(7, 42.0)
+        stage_state(x, k, tab.a, s, h, n, acc)
+        for i in range(n):
+            total = 0.0
+            for j in range(s):
+                total += tab.a[s, j] * k[j, i]
+            assert acc[i] == x[i] + h * total
+        assert np.all(acc[n:] == 42.0)
+    y = x.copy()
+    combine(y, k, tab.b, h, n, np.zeros(7))
+    for i in range(n):
+        total = 0.0
+        for j in range(tab.stages):
+            total += tab.b[j] * k[j, i]
+        assert y[i] == x[i] + h * total
+    assert np.all(y[n:] == x[n:])
 
 
 @pytest.mark.parametrize("name", sorted(TABLEAUS))

@@ -1,0 +1,115 @@
+"""Where numba caches the compiled kernels: one folder per package version and compiled-source fingerprint.
+
+Numba keys a cached function on its own source file only, so an edit in a module it calls
+would otherwise reuse a stale kernel. The kernels are therefore cached (outside the checkout)
+under ``~/.cache/iicontrol/numba/<version>-<fingerprint>``, where the fingerprint hashes every
+module of the compiled subpackages (:data:`COMPILED_PACKAGES`).
+
+:func:`configure_numba_cache` runs when the first compiled subpackage is imported (each calls
+it from its ``__init__``), never on ``import iicontrol``. It sets ``numba.config.CACHE_DIR``
+(an environment variable ``NUMBA_CACHE_DIR`` set by the user wins and is left alone). Hashing
+the sources happens once per set of source files: the fingerprint is remembered in
+``~/.cache/iicontrol/fingerprints.json`` under a key made of the version and every file's path,
+modification time and size, so later imports only look at the files' metadata.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+from .version import __version__
+
+COMPILED_PACKAGES = ("sim", "adaptive", "quadrotor", "drilling", "interop")
+"""Subpackages whose modules hold (or feed) compiled code."""
+CACHE_ROOT = Path.home() / ".cache" / "iicontrol"
+"""Folder of the compiled-kernel cache and of the fingerprint index."""
+INDEX_FILE = "fingerprints.json"
+MAX_INDEX_ENTRIES = 32
+
+_configured = False
+
+
+def compiled_sources() -> list[Path]:
+    """Every module of :data:`COMPILED_PACKAGES`, sorted."""
+    root = Path(__file__).resolve().parent
+    return sorted(p for name in COMPILED_PACKAGES for p in (root / name).rglob("*.py"))
+
+
+def _stamp(files: list[Path], root: Path) -> str:
+    """Key of the index: version and every file's relative path, modification time and size."""
+    digest = hashlib.sha256(__version__.encode())
+    for file in files:
+        info = file.stat()
+        digest.update(f"{file.relative_to(root).as_posix()}:{info.st_mtime_ns}:{info.st_size};".encode())
+    return digest.hexdigest()
+
+
+def _content_hash(files: list[Path], root: Path) -> str:
+    digest = hashlib.sha256()
+    for file in files:
+        digest.update(file.relative_to(root).as_posix().encode())
+        digest.update(file.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def source_fingerprint(cache_root: Path = CACHE_ROOT) -> str:
+    """Hash of the compiled subpackages' sources (16 hex digits), computed once per set of file stamps.
+
+    Args:
+        cache_root: Folder of the fingerprint index.
+
+    """
+    root = Path(__file__).resolve().parent
+    files = compiled_sources()
+    stamp = _stamp(files, root)
+    index = cache_root / INDEX_FILE
+    try:
+        known = json.loads(index.read_text(encoding="utf-8"))
+        if not isinstance(known, dict):
+            known = {}
+    except (OSError, ValueError):
+        known = {}
+    if isinstance(known.get(stamp), str):
+        return known[stamp]
+    fingerprint = _content_hash(files, root)
+    entries = [(k, v) for k, v in known.items() if k != stamp][-(MAX_INDEX_ENTRIES - 1) :]
+    _write_index(index, dict([*entries, (stamp, fingerprint)]))
+    return fingerprint
+
+
+def _write_index(index: Path, data: dict[str, str]) -> None:
+    """Replace the index atomically; a read-only cache folder only costs the hashing next time."""
+    with contextlib.suppress(OSError):
+        index.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{index.name}.tmp-", dir=index.parent)
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                json.dump(data, fh)
+            os.replace(tmp, index)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.remove(tmp)
+            raise
+
+
+def cache_dir(cache_root: Path = CACHE_ROOT) -> Path:
+    """Folder of the compiled kernels of this version and sources."""
+    return cache_root / "numba" / f"{__version__}-{source_fingerprint(cache_root)}"
+
+
+def configure_numba_cache() -> None:
+    """Point numba's cache at :func:`cache_dir` (once per process; ``NUMBA_CACHE_DIR`` from the user wins)."""
+    global _configured
+    if _configured:
+        return
+    _configured = True
+    if "NUMBA_CACHE_DIR" in os.environ:
+        return
+    import numba
+
+    numba.config.CACHE_DIR = str(cache_dir())

@@ -1,0 +1,1 @@
+"""Inner-loop (attitude) controllers of the compiled engine; :mod:`.registry` lists them."""
