@@ -114,6 +114,35 @@ def commanded_speed(nom, sign, f_cmd):
     return net_rotor_speed(f_cmd[0], f_cmd[1], f_cmd[2], f_cmd[3], nom[PI.k], sign)
 
 
+def omega_fixed_point_of(torque_at, cp, nom, sign, thrust):
+    """Solve the Ω fixed point for a torque law given as a Python function of Ω (a user's controller).
+
+    Same iteration as :func:`omega_fixed_point`, for laws whose dependence on Ω is not known to be affine:
+    ``Ω ← s Σ±sqrt(max(f_i, 0)/k)`` with ``f = M⁻¹[τ(Ω); u_T]`` (4.14), (4.15), starting at Ω = 0, at most
+    ``cp[LC.omega_iterations]`` passes, until ``|ΔΩ| < cp[LC.omega_tolerance]``.
+
+    Args:
+        torque_at: Callable ``Ω -> τ`` (3 floats, N·m).
+        cp: Actuation parameter view, shape (len(LC),).
+        nom: Nominal plant parameters, shape (N_PLANT,).
+        sign: Ω sign convention s (+1 thesis, −1 physical).
+        thrust: Commanded thrust u_T, N.
+
+    Returns:
+        ``(tau, omega_c)``: the torque at the final iterate and that iterate, rad/s.
+
+    """
+    tol = cp[LC.omega_tolerance]
+    omega_c = 0.0
+    for _ in range(int(cp[LC.omega_iterations])):
+        omega_new = commanded_speed(nom, sign, rotor_command(nom, thrust, torque_at(omega_c)))
+        done = abs(omega_new - omega_c) < tol
+        omega_c = omega_new
+        if done:
+            break
+    return torque_at(omega_c), omega_c
+
+
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def apply_command(nom, hold, thrust, tau, f_cmd, store):
     """Hold the command for sampled control, then clip the rotor forces at zero (4.15).

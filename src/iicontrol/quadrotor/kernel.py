@@ -88,6 +88,15 @@ def initialise(x, inp, work, scratch, log):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def renormalise_quaternion(x):
+    """Project the quaternion block ``x[ATT:ATT + 4]`` of a joint state back onto the unit sphere (after a step)."""
+    qn = math.sqrt(x[ATT] ** 2 + x[ATT + 1] ** 2 + x[ATT + 2] ** 2 + x[ATT + 3] ** 2)
+    if qn > 0.0:
+        for i in range(4):
+            x[ATT + i] /= qn
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _norm3(a0, a1, a2):
     return math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
 
@@ -253,10 +262,7 @@ def _integrate(x, xs, k, log, scratch_log, inp, work, prev, dt, n_steps, A, bw, 
             )
         combine(x, k, bw, dt, nx, xs)
         if quat:
-            qn = math.sqrt(x[ATT] ** 2 + x[ATT + 1] ** 2 + x[ATT + 2] ** 2 + x[ATT + 3] ** 2)
-            if qn > 0.0:
-                for i in range(4):
-                    x[ATT + i] /= qn
+            renormalise_quaternion(x)
     met[M.t_end] = t
     met[M.rows] = rows
 

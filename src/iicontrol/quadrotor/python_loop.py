@@ -76,7 +76,6 @@ Example (a PID law on the Euler angles with the integral as controller state; ne
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import NamedTuple, Protocol, runtime_checkable
 
@@ -87,13 +86,13 @@ from ..sim.result import Result
 from ..sim.rk import combine, stage_state
 from ..sim.status import ExitStatus
 from ..sim.tableau import get_tableau
-from .actuation import LC, apply_command, commanded_speed, rotor_command
+from .actuation import apply_command, omega_fixed_point_of, rotor_command
 from .closed_loop import after_inner, attitude_of, before_inner, log_row, make_inputs, make_work
 from .config import QuadrotorConfig
 from .controllers.interface import Actuation
 from .controllers.registry import Controller
-from .kernel import accumulate_metrics, divergence_code, initialise
-from .layout import ATT, LOG_SIZE, METRIC_SIZE, POS, RATE, STATE_SIZE, M, O, P, S
+from .kernel import accumulate_metrics, divergence_code, initialise, renormalise_quaternion
+from .layout import LOG_SIZE, METRIC_SIZE, POS, RATE, STATE_SIZE, M, O, P, S
 from .model import LP as PLANT_P
 from .model import AttitudeModel
 from .references import ReferenceKind, Trajectory, tabulate_trajectory
@@ -193,18 +192,10 @@ class _Loop:
     # ------------------------------------------------------------------ inner-loop stage: the user's law
     def _torque(self, t: float, xc: np.ndarray, y: Measurement, ref: AttitudeReference, thrust: float):
         """Return the controller's torque and the Ω it was evaluated at (fixed point on its own command)."""
-        nom, sign = self.nom, self.sign
-        tol = self.actuation[LC.omega_tolerance]
-        omega_c = 0.0
-        for _ in range(int(self.actuation[LC.omega_iterations])):
-            tau = self._output(t, xc, y._replace(Omega=omega_c), ref)
-            omega_new = commanded_speed(nom, sign, rotor_command(nom, thrust, tau))
-            done = abs(omega_new - omega_c) < tol
-            omega_c = omega_new
-            if done:
-                break
-        meas = y._replace(Omega=omega_c)
-        return self._output(t, xc, meas, ref), meas
+        tau, omega_c = omega_fixed_point_of(
+            lambda omega: self._output(t, xc, y._replace(Omega=omega), ref), self.actuation, self.nom, self.sign, thrust
+        )
+        return tau, y._replace(Omega=omega_c)
 
     def _output(self, t: float, xc: np.ndarray, y: Measurement, ref: AttitudeReference) -> Vec3:
         tau = self.controller.output(t, xc, y, ref)
@@ -259,13 +250,6 @@ class _Loop:
             raise ConfigError(f"controller.initial_state: must return a finite vector (n_c,), got {xc0!r}")
         self.n_c = xc0.size
         return np.concatenate([x, xc0])
-
-
-def _renormalise_quaternion(x: np.ndarray) -> None:
-    """Project the quaternion block back onto the unit sphere after a step (as the compiled kernel)."""
-    qn = math.sqrt(x[ATT] ** 2 + x[ATT + 1] ** 2 + x[ATT + 2] ** 2 + x[ATT + 3] ** 2)
-    if qn > 0.0:
-        x[ATT : ATT + 4] /= qn
 
 
 def simulate_python(
@@ -345,7 +329,7 @@ def simulate_python(
             loop.rhs(t + tab.c[s] * dt, t + tab.c[s] * dt * (1.0 - 1e-6), xs, k[s], None)
         combine(x, k, tab.b, dt, nx, xs)
         if loop.quaternion:
-            _renormalise_quaternion(x)
+            renormalise_quaternion(x)
     met[M.t_end] = t
     met[M.rows] = len(rows)
     table_rows = np.array(rows) if rows else np.zeros((0, LOG_SIZE))
