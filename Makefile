@@ -20,7 +20,7 @@ reproduce: $(STAMP)
 	$(BIN)/iicontrol reproduce --out out
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
