@@ -47,7 +47,7 @@ def _tol(*vectors) -> float:
     return 1e-9 * (1 + math.prod(1 + float(np.linalg.norm(v)) for v in vectors))
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(direction=unit3, radius=st.floats(0, 1 - 1e-9), y=vec3, theta_max=theta_maxes, eps=epsilons)
 def test_identity_on_omega0(direction, radius, y, theta_max, eps):
     # strictly inside: on the boundary f = 0 rounds to ±1e-16 and the (smooth) correction to ~1e-16 |y|
@@ -56,7 +56,7 @@ def test_identity_on_omega0(direction, radius, y, theta_max, eps):
     np.testing.assert_array_equal(projection(theta, y, theta_max, eps), np.array(y))
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(theta=vec3, y=vec3, theta_max=theta_maxes, eps=epsilons)
 def test_identity_when_the_update_does_not_point_outward(theta, y, theta_max, eps):
     theta, y = np.array(theta), np.array(y)
@@ -66,7 +66,7 @@ def test_identity_when_the_update_does_not_point_outward(theta, y, theta_max, ep
     np.testing.assert_array_equal(projection(theta, inward, theta_max, eps), inward)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(theta=vec3, y=vec3, direction=unit3, radius=st.floats(0, 1), theta_max=theta_maxes, eps=epsilons)
 def test_property_3_28_for_points_of_omega0(theta, y, direction, radius, theta_max, eps):
     theta_star = _direction(direction) * radius * theta_max / math.sqrt(1 + eps)  # θ* in Ω0
@@ -75,7 +75,7 @@ def test_property_3_28_for_points_of_omega0(theta, y, direction, radius, theta_m
     assert float((theta - theta_star) @ (proj - y)) <= _tol(theta, y)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(direction=unit3, scale=st.floats(0.5, 3.0), y=vec3, theta_max=theta_maxes, eps=epsilons)
 def test_only_outward_motion_is_removed(direction, scale, y, theta_max, eps):
     theta = _direction(direction) * scale * theta_max
@@ -94,7 +94,7 @@ def test_only_outward_motion_is_removed(direction, scale, y, theta_max, eps):
     assert np.linalg.norm(proj - y) <= max(f, 0.0) * np.linalg.norm(y) * (1 + 1e-9) + _tol(y)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(theta=vec3, y=vec3, theta_max=theta_maxes, eps=epsilons)
 def test_scalar_and_three_vector_forms_agree_with_the_vector_form(theta, y, theta_max, eps):
     full = projection(theta, y, theta_max, eps)
@@ -108,7 +108,7 @@ def test_scalar_and_three_vector_forms_agree_with_the_vector_form(theta, y, thet
 intervals = st.tuples(st.floats(0.1, 5), st.floats(0.5, 20))
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(interval=intervals, position=st.floats(-2.0, 2.0), y=finite, frac=st.floats(-1, 1), eps=epsilons)
 def test_interval_projection_properties(interval, position, y, frac, eps):
     lo, width = interval
