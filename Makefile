@@ -1,12 +1,13 @@
 # iicontrol: two commands.
 #   make reproduce   set up .venv (if missing), install, run every shipped scenario into out/
 #   make test        same set-up, then the test suite
+#   make docs        the documentation site (pages and API reference) into site/
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: reproduce test setup lint bench clean
+.PHONY: reproduce test setup lint bench docs clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -28,5 +29,8 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_engine.py
 
+docs: $(STAMP)
+	$(BIN)/mkdocs build --strict --site-dir site
+
 clean:
-	rm -rf out .pytest_cache
+	rm -rf out site .pytest_cache

@@ -5,7 +5,8 @@ adaptive control of Koesdwiady (2013), with the corrections of docs/errata.md, b
 backstepping, Luenberger and L1 adaptive baselines.
 
 ``import iicontrol`` is cheap and has no side effects: :func:`run`, :func:`run_scenario`,
-:func:`list_scenarios` and :func:`load_scenario` (from :mod:`iicontrol.api`) load on first use,
+:func:`list_scenarios`, :func:`load_scenario`, :func:`simulate`, :func:`make_config`,
+:func:`bound`, :func:`sweep` and :func:`tune` (from :mod:`iicontrol.api`) load on first use,
 and the compiled kernels' cache is set up when the first compiled module is imported
 (:mod:`iicontrol.compile_cache`).
 """
@@ -14,11 +15,14 @@ from __future__ import annotations
 
 from .version import __version__
 
-__all__ = ["__version__", "run", "run_scenario", "list_scenarios", "load_scenario"]
+_API = ("run", "run_scenario", "list_scenarios", "load_scenario", "simulate", "make_config", "bound", "sweep", "tune")
+"""Functions of :mod:`iicontrol.api` available as ``iicontrol.<name>`` (loaded on first use)."""
+
+__all__ = ["__version__", *_API]
 
 
 def __getattr__(name: str):
-    if name in ("run", "run_scenario", "list_scenarios", "load_scenario"):
+    if name in _API:
         from . import api
 
         return getattr(api, name)

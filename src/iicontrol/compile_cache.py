@@ -2,8 +2,12 @@
 
 Numba keys a cached function on its own source file only, so an edit in a module it calls
 would otherwise reuse a stale kernel. The kernels are therefore cached (outside the checkout)
-under ``~/.cache/iicontrol/numba/<version>-<fingerprint>``, where the fingerprint hashes every
-module of the compiled subpackages (:data:`COMPILED_PACKAGES`).
+under ``~/.cache/iicontrol/numba/<version>-<fingerprint>`` (``$XDG_CACHE_HOME/iicontrol/...``
+when that variable is set), where the fingerprint hashes every module of the compiled
+subpackages (:data:`COMPILED_PACKAGES`). When that folder cannot be created or written (a
+read-only home, a file where the folder should be), the cache goes to a private folder in the
+temporary directory (:func:`writable_folder`), never into the installed package, where numba
+would otherwise put it.
 
 :func:`configure_numba_cache` runs when the first compiled subpackage is imported (each calls
 it from its ``__init__``), never on ``import iicontrol``. It sets ``numba.config.CACHE_DIR``
@@ -19,6 +23,7 @@ import contextlib
 import hashlib
 import json
 import os
+import stat
 import tempfile
 from pathlib import Path
 
@@ -26,8 +31,8 @@ from .version import __version__
 
 COMPILED_PACKAGES = ("sim", "adaptive", "quadrotor", "drilling", "interop")
 """Subpackages whose modules hold (or feed) compiled code."""
-CACHE_ROOT = Path.home() / ".cache" / "iicontrol"
-"""Folder of the compiled-kernel cache and of the fingerprint index."""
+CACHE_ROOT = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "iicontrol"
+"""Folder of the compiled-kernel cache, the fingerprint index and the logs of internal errors."""
 INDEX_FILE = "fingerprints.json"
 MAX_INDEX_ENTRIES = 32
 
@@ -98,12 +103,55 @@ def _write_index(index: Path, data: dict[str, str]) -> None:
 
 
 def cache_dir(cache_root: Path = CACHE_ROOT) -> Path:
-    """Folder of the compiled kernels of this version and sources."""
+    """Folder of the compiled kernels of this version and sources (not created here)."""
     return cache_root / "numba" / f"{__version__}-{source_fingerprint(cache_root)}"
 
 
+def writable_folder(preferred: Path, name: str) -> Path:
+    """Return ``preferred``, created, if a file can be written in it; else a private temporary folder.
+
+    The fallback is ``<tmp>/iicontrol-<uid>/<name>`` when that folder belongs to this user and
+    nobody else can write to it (numba loads pickled code from its cache), else a new folder made
+    by :func:`tempfile.mkdtemp`.
+
+    Args:
+        preferred: The folder wanted (e.g. :func:`cache_dir`).
+        name: Name of the fallback below the private temporary folder (e.g. ``numba/<version>-<hash>``).
+
+    Raises:
+        OSError: Only when not even a new temporary folder can be made.
+
+    """
+    if _is_writable(preferred):
+        return preferred
+    uid = os.getuid() if hasattr(os, "getuid") else None
+    private = Path(tempfile.gettempdir()) / f"iicontrol-{uid if uid is not None else 'user'}"
+    with contextlib.suppress(OSError):
+        private.mkdir(mode=0o700, exist_ok=True)
+        info = private.lstat()
+        owned = uid is None or info.st_uid == uid
+        if stat.S_ISDIR(info.st_mode) and owned and not info.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+            fallback = private / name
+            if _is_writable(fallback):
+                return fallback
+    return Path(tempfile.mkdtemp(prefix="iicontrol-"))
+
+
+def _is_writable(folder: Path) -> bool:
+    """Create ``folder`` if needed and tell whether a file can be written in it."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            return True
+    except OSError:
+        return False
+
+
 def configure_numba_cache() -> None:
-    """Point numba's cache at :func:`cache_dir` (once per process; ``NUMBA_CACHE_DIR`` from the user wins)."""
+    """Point numba's cache at :func:`cache_dir`, or a private temporary folder if that is not writable.
+
+    Runs once per process; ``NUMBA_CACHE_DIR`` set by the user wins and is left alone.
+    """
     global _configured
     if _configured:
         return
@@ -112,4 +160,5 @@ def configure_numba_cache() -> None:
         return
     import numba
 
-    numba.config.CACHE_DIR = str(cache_dir())
+    preferred = cache_dir()
+    numba.config.CACHE_DIR = str(writable_folder(preferred, f"numba/{preferred.name}"))

@@ -31,7 +31,7 @@ def test_run_one_variant_in_memory(tmp_path, monkeypatch):
 def test_headline_numbers_of_ch5_nominal():
     """At the pinned defaults (continuous RK4, 1 ms, 30 s; docs/model.md): max error over [20, 30] s."""
     results = api.run("ch5-nominal")
-    assert set(results) == {"ii", "backstepping"}
+    assert set(results) == {"ii", "backstepping", "backstepping-matched"}
     # docs/tutorial.md and docs/model.md (inner loops): 1.29e-3 m (ii) and 1.41e-3 m (backstepping), three
     # significant digits; the tolerance is half a unit of the last digit (exact values: tests/regression)
     assert results["ii"].metrics["pos_err_max_20_30"] == pytest.approx(1.29e-3, abs=5e-6)
@@ -54,7 +54,7 @@ def test_make_config_defaults_scenarios_and_overrides():
         and bs.initial.position == [1.5, 0.0, 0.0]
         and bs.inner.T == [40.0] * 3
     )
-    with pytest.raises(ConfigError, match=r"^inner\.bogus: unknown key$"):
+    with pytest.raises(ConfigError, match=r"^inner\.bogus: unknown key \(allowed keys of \[inner\]: controller, "):
         api.make_config(inner__bogus=1)
     with pytest.raises(ConfigError, match=r"^ch5-nominal/ii: outer\.kp: kp must be > 0"):
         api.make_config("ch5-nominal", "ii", outer__kp=0)
@@ -87,7 +87,9 @@ def test_batch_elements_must_share_the_step():
 def test_result_save_round_trips_every_format(tmp_path, fmt):
     res = api.simulate(api.make_config(sim__duration=0.5, observer__kind="ii", sensor__position_sigma=0.01))
     out = res.save(tmp_path / "run", fmt=fmt)
-    assert sorted(p.name for p in out.iterdir()) == ["config.toml", "metrics.json", f"timeseries.{fmt}"]
+    units = ["timeseries.units.csv"] if fmt == "csv" else []  # the columns' units beside a CSV file
+    expected = [".iicontrol-run.json", "config.toml", "metrics.json", f"timeseries.{fmt}", *units]
+    assert sorted(p.name for p in out.iterdir()) == sorted(expected)
     if fmt == "parquet":
         back = pd.read_parquet(out / "timeseries.parquet")
     elif fmt == "csv":
@@ -95,7 +97,7 @@ def test_result_save_round_trips_every_format(tmp_path, fmt):
     else:
         mat = scipy.io.loadmat(out / "timeseries.mat")
         back = pd.DataFrame({k: mat[k].ravel() for k in res.columns})
-        assert sorted(k for k in mat if not k.startswith("__")) == sorted(res.columns)
+        assert sorted(k for k in mat if not k.startswith("__")) == sorted([*res.columns, "units", "description"])
     assert list(back.columns) == list(res.columns) or fmt == "mat"
     for name, values in res.columns.items():
         np.testing.assert_allclose(back[name].to_numpy(), values, rtol=1e-15, atol=0, err_msg=name)

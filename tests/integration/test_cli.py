@@ -29,8 +29,11 @@ def all_entries(root: Path) -> list[str]:
 
 
 def hidden_entries(root: Path) -> list[str]:
-    """Temporary or staging leftovers (iicontrol.io names them ``.<name>.tmp-*`` or ``.<name>.old-*``)."""
-    return [name for name in all_entries(root) if any(part.startswith(".") for part in Path(name).parts)]
+    """Temporary or staging leftovers (iicontrol.io names them ``.<name>.tmp-*``); the run's marker is not one."""
+    return [
+        name for name in all_entries(root)
+        if any(part.startswith(".") for part in Path(name).parts) and Path(name).name != ".iicontrol-run.json"
+    ]  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -67,8 +70,9 @@ def quick_figures(monkeypatch) -> list[Path]:
 
 # --------------------------------------------------------------------------- good input
 def test_run_writes_the_documented_run_directory(full_run):
-    assert sorted(p.name for p in full_run.iterdir()) == ["backstepping", "figures", "ii", "summary.json"]
-    for variant in ("ii", "backstepping"):
+    names = sorted(p.name for p in full_run.iterdir())
+    assert names == [".iicontrol-run.json", "backstepping", "backstepping-matched", "figures", "ii", "summary.json"]
+    for variant in ("ii", "backstepping", "backstepping-matched"):
         vdir = full_run / variant
         for name in RUN_FILES:
             assert (vdir / name).is_file() and (vdir / name).stat().st_size > 0
@@ -84,8 +88,8 @@ def test_run_writes_the_documented_run_directory(full_run):
 def test_run_outputs_are_consistent(full_run):
     summary = json.loads((full_run / "summary.json").read_text())
     assert summary["scenario"] == "ch5-nominal"
-    assert set(summary["variants"]) == {"ii", "backstepping"}
-    for variant in ("ii", "backstepping"):
+    assert set(summary["variants"]) == {"ii", "backstepping", "backstepping-matched"}
+    for variant in ("ii", "backstepping", "backstepping-matched"):
         metrics = json.loads((full_run / variant / "metrics.json").read_text())
         assert metrics["status"] == "ok" and metrics["diverged_at"] is None
         for key, value in summary["variants"][variant].items():
@@ -128,7 +132,7 @@ def test_list_names_the_shipped_scenarios(capsys):
 def test_variant_with_mat_format(full_run, tmp_path, quick_figures):
     out = tmp_path / "one"
     assert main(["run", "ch5-nominal", "--variant", "ii", "--format", "mat", *SHORT, "--out", str(out)]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["figures", "ii", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [".iicontrol-run.json", "figures", "ii", "summary.json"]
     assert [p.name for p in quick_figures] == ["figures", "figures"]  # the run's own, then the comparison set
     assert quick_figures[0].parent.name == "ii"
     assert not (out / "backstepping").exists()
@@ -140,7 +144,7 @@ def test_variant_with_mat_format(full_run, tmp_path, quick_figures):
     ]
     mat = scipy.io.loadmat(out / "ii" / "timeseries.mat")
     reference = pd.read_parquet(full_run / "ii" / "timeseries.parquet")
-    assert sorted(k for k in mat if not k.startswith("__")) == sorted(reference.columns)
+    assert sorted(k for k in mat if not k.startswith("__")) == sorted([*reference.columns, "units", "description"])
     for column in reference.columns:  # same config, same numbers
         np.testing.assert_array_equal(mat[column].ravel(), reference[column].to_numpy())
 
@@ -159,7 +163,7 @@ def test_controller_alias_with_csv_format(full_run, tmp_path, quick_figures):
         str(out),
     ]
     assert main(args) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["backstepping", "figures", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [".iicontrol-run.json", "backstepping", "figures", "summary.json"]
     frame = pd.read_csv(out / "backstepping" / "timeseries.csv")
     reference = pd.read_parquet(full_run / "backstepping" / "timeseries.parquet")
     assert list(frame.columns) == list(reference.columns)
@@ -241,7 +245,7 @@ def test_show_of_a_directory_without_results_exits_2(tmp_path, capsys):
     assert err == [f"error: show: {tmp_path} holds neither summary.json nor metrics.json"]
 
 
-def test_failure_while_writing_leaves_no_partial_directory(tmp_path, monkeypatch, quick_figures):
+def test_failure_while_writing_leaves_no_partial_directory(tmp_path, monkeypatch, capsys, quick_figures):
     import iicontrol.plots.runs
 
     def broken(*args, **kwargs):
@@ -249,8 +253,8 @@ def test_failure_while_writing_leaves_no_partial_directory(tmp_path, monkeypatch
 
     monkeypatch.setattr(iicontrol.plots.runs, "plot_run", broken)
     out = tmp_path / "out"
-    with pytest.raises(OSError, match="disk full"):
-        main(["run", "ch5-nominal", *SHORT, "--out", str(out)])
+    assert main(["run", "ch5-nominal", *SHORT, "--out", str(out)]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [f"error: --out: cannot write {out}: disk full"]
     assert all_entries(tmp_path) == []
 
 

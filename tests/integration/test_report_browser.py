@@ -1,10 +1,12 @@
 """The HTML report: static checks (always) and headless Chromium.
 
 The report is built from a small fixture: two short runs of shipped scenarios
-(``sim.duration = 1 s``). The browser test uses the Debian packages ``chromium``
+(``sim.duration = 1 s``). The browser tests use the Debian packages ``chromium``
 and ``chromium-driver`` (``.ci/run`` installs them) through selenium; nothing
-downloads a browser. Without Chromium the browser test is skipped, except under
-``CI=true`` where it fails.
+downloads a browser. Without Chromium (or selenium) the browser tests are skipped,
+except under CI (``CI=true``, which ``.ci/run`` exports) where they fail. WebGL comes
+from SwiftShader (``--use-angle=swiftshader``), so every interactive 3D view must
+render; a second browser without WebGL (``--disable-3d-apis``) must show the fallback.
 """
 
 from __future__ import annotations
@@ -30,14 +32,17 @@ from iicontrol.report.provenance import git_commit
 UNSHIPPED_DOCUMENTS = ("SP" + "EC", "DES" + "IGN.md")
 
 SCENARIOS = ("ch5-nominal", "ch5-offset")
-SECTIONS = ("overview", "claims", *(f"chapter-{c}" for c in CHAPTERS), "sensitivity", "errata", "provenance")
+SECTIONS = ("overview", "claims", *(f"chapter-{c}" for c in CHAPTERS), "sensitivity", "quantities", "errata",
+            "provenance")
 BROWSER_FLAGS = (
     "--headless",
     "--no-sandbox",
-    "--disable-gpu",
+    "--use-angle=swiftshader",  # software WebGL: the 3D views render without a GPU
+    "--enable-unsafe-swiftshader",
     "--no-first-run",
     "--disable-background-networking",
 )
+NO_WEBGL_FLAGS = ("--disable-3d-apis",)
 
 try:
     import plotly  # noqa: F401
@@ -154,6 +159,27 @@ def test_claims_table_shows_the_measured_numbers(report, fixture_out):
     assert "not run" in text  # chapters that have no outputs in the fixture
 
 
+def test_claims_carry_units_tunings_verdict_details_and_the_legend(report, fixture_out):
+    text = report.read_text(encoding="utf-8")
+    assert 'id="claims-legend"' in text and "a tuning not yet run never changes it" in text
+    tv = {v: json.loads((fixture_out / "ch5-nominal" / v / "metrics.json").read_text())["tv_tau"]
+          for v in ("ii", "backstepping", "backstepping-matched")}  # fmt: skip
+    for variant, value in tv.items():
+        assert f"{variant}: {value:.4g} N m" in text  # every value with its unit
+    assert "<code>tv_tau</code> [N m]" in text
+    holds = [tv["ii"] < tv["backstepping"], tv["ii"] < tv["backstepping-matched"]]
+    expected = {(True, True): "confirmed", (False, False): "refuted"}.get(tuple(holds), "depends on tuning")
+    row = text[text.index("The I&amp;I control inputs have less chattering") :]
+    row = row[: row.index("</tr>")]
+    assert f'<span class="badge v-{expected.replace(" ", "-")}">{expected}</span>' in row
+    assert 'data-tuning="each tuned" data-state="not run"' in row
+    assert "not run: each controller&#x27;s own tuning" in row
+    for name in ("pos_err_rms [m]", "tv_tau [N m]", "wall_s [s]"):  # overview headers
+        assert f"<th>{name}</th>" in text
+    assert "<th>unit</th>" in text and "<td>N^2 m^2 s</td>" in text  # the scenario metrics tables
+    assert "<td>tv_tau</td><td>N m</td><td>total variation of the applied torque</td>" in text  # quantities
+
+
 @pytest.mark.skipif(not HAVE_PLOTLY, reason="plotly (optional extra) is not installed")
 def test_interactive_view_data_follows_the_runs(report, fixture_out):
     tags = _parse(report)
@@ -252,41 +278,68 @@ def _browser_paths() -> tuple[str, str] | None:
     return (browser, driver) if browser and driver else None
 
 
-@pytest.fixture
-def chromium(tmp_path, monkeypatch):
+def _under_ci() -> bool:
+    return os.environ.get("CI", "").lower() in ("1", "true", "yes")
+
+
+def _missing(message: str) -> None:
+    if _under_ci():
+        pytest.fail(f"CI is set but {message}")
+    pytest.skip(message)
+
+
+def _start_chromium(profile: Path, flags: tuple[str, ...]):
     paths = _browser_paths()
     if paths is None:
-        message = "chromium and chromium-driver are not installed (apt-get install chromium chromium-driver)"
-        if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
-            pytest.fail(f"CI is set but {message}")
-        pytest.skip(message)
-    webdriver = pytest.importorskip("selenium.webdriver")
-    from selenium.webdriver.chrome.service import Service
-
-    monkeypatch.setenv("SE_OFFLINE", "true")  # selenium manager must not try to download anything
+        _missing("chromium and chromium-driver are not installed (apt-get install chromium chromium-driver)")
+    try:
+        from selenium import webdriver
+        from selenium.webdriver.chrome.service import Service
+    except ImportError:
+        _missing("selenium is not installed (pip install iicontrol[all])")
     options = webdriver.ChromeOptions()
     options.binary_location = paths[0]
-    for flag in (*BROWSER_FLAGS, f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1400,1000"):
+    for flag in (*flags, f"--user-data-dir={profile}", "--window-size=1400,1000"):
         options.add_argument(flag)
     options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     driver = webdriver.Chrome(service=Service(executable_path=paths[1]), options=options)
     driver.set_page_load_timeout(120)
+    return driver
+
+
+@pytest.fixture
+def chromium(tmp_path, monkeypatch):
+    monkeypatch.setenv("SE_OFFLINE", "true")  # selenium manager must not try to download anything
+    driver = _start_chromium(tmp_path / "profile", BROWSER_FLAGS)
     yield driver
     driver.quit()
 
 
-@pytest.mark.browser
-def test_report_in_headless_chromium(chromium, report, fixture_out, tmp_path):
+@pytest.fixture
+def chromium_without_webgl(tmp_path, monkeypatch):
+    monkeypatch.setenv("SE_OFFLINE", "true")
+    flags = tuple(f for f in BROWSER_FLAGS if "swiftshader" not in f) + NO_WEBGL_FLAGS
+    driver = _start_chromium(tmp_path / "profile-no-webgl", flags)
+    yield driver
+    driver.quit()
+
+
+def _open(driver, report: Path) -> None:
     from selenium.webdriver.support.ui import WebDriverWait
 
-    chromium.get(report.resolve().as_uri())
-    WebDriverWait(chromium, 60).until(lambda d: d.execute_script("return document.readyState") == "complete")
-    if HAVE_PLOTLY:  # each 3D view renders, or (no WebGL) says so and keeps the static figure
-        WebDriverWait(chromium, 60).until(
+    driver.get(report.resolve().as_uri())
+    WebDriverWait(driver, 60).until(lambda d: d.execute_script("return document.readyState") == "complete")
+    if HAVE_PLOTLY:  # each 3D view says whether it rendered
+        WebDriverWait(driver, 90).until(
             lambda d: d.execute_script(
                 "return [...document.querySelectorAll('.traj3d')].every(e => e.hasAttribute('data-rendered'))"
             )
         )
+
+
+@pytest.mark.browser
+def test_report_in_headless_chromium(chromium, report, fixture_out, tmp_path):
+    _open(chromium, report)
     ids = set(chromium.execute_script("return [...document.querySelectorAll('[id]')].map(e => e.id)"))
     assert not [s for s in SECTIONS if s not in ids]
     loaded = chromium.execute_script(
@@ -295,13 +348,40 @@ def test_report_in_headless_chromium(chromium, report, fixture_out, tmp_path):
     )
     assert len(loaded) == sum(len(v) for v in _expected_figures(fixture_out).values())
     assert all(ok for _, ok in loaded), [stem for stem, ok in loaded if not ok]
-    if HAVE_PLOTLY:
-        states = chromium.execute_script(
-            "return [...document.querySelectorAll('.traj3d')].map(e => e.getAttribute('data-rendered'))"
+    if HAVE_PLOTLY:  # software WebGL: every view has rendered its plotly scene, none fell back
+        views = chromium.execute_script(
+            "return [...document.querySelectorAll('.traj3d')].map(e => [e.getAttribute('data-rendered'),"
+            " e.querySelectorAll('canvas').length, !!e.querySelector('.fallback')])"
         )
-        assert len(states) == len(SCENARIOS) and set(states) <= {"yes", "no"}
+        assert len(views) == len(SCENARIOS) and all(v == ["yes", v[1], False] and v[1] > 0 for v in views), views
+    claims = chromium.execute_script(
+        "return [...document.querySelectorAll('table.claims tbody tr')].map(r => ["
+        " r.cells[3].querySelector('.badge').textContent,"
+        " [...r.querySelectorAll('div.tuning')].map(t => t.dataset.tuning + '=' + t.dataset.state)])"
+    )
+    verdicts = {v for v, _ in claims}
+    assert verdicts <= {"confirmed", "refuted", "depends on tuning", "no difference", "not comparable", "not run"}
+    chatter = next(t for v, t in claims if "thesis=holds" in t or "thesis=fails" in t)
+    assert [x.split("=")[0] for x in chatter] == ["thesis", "matched", "each tuned"]
+    assert chromium.execute_script("return document.getElementById('claims-legend').offsetHeight") > 0
     shot = tmp_path / "report.png"
     assert chromium.save_screenshot(str(shot))
     assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     errors = [e for e in chromium.get_log("browser") if e.get("level") == "SEVERE"]
     assert not errors, errors
+
+
+@pytest.mark.browser
+@pytest.mark.skipif(not HAVE_PLOTLY, reason="plotly (optional extra) is not installed")
+def test_without_webgl_each_view_shows_its_fallback(chromium_without_webgl, report):
+    _open(chromium_without_webgl, report)
+    views = chromium_without_webgl.execute_script(
+        "return [...document.querySelectorAll('.traj3d')].map(e => [e.getAttribute('data-rendered'),"
+        " e.querySelector('.fallback') && e.querySelector('.fallback').offsetHeight > 0 ?"
+        " e.querySelector('.fallback').textContent : null, e.querySelectorAll('canvas').length,"
+        " !!e.closest('section').querySelector('figure[data-stem=\"path_3d\"] img')])"
+    )
+    assert len(views) == len(SCENARIOS)
+    for state, text, canvases, static_figure in views:
+        assert state == "no" and canvases == 0 and static_figure
+        assert text == "This browser has no WebGL: see the static 3D path figure above."

@@ -1,4 +1,4 @@
-"""`iicontrol reproduce`: output layout, summaries, skipping unchanged runs, failures, CLI, claims table.
+"""`iicontrol reproduce`: output layout, summaries, skipping unchanged runs, failures, CLI (claims: tests/unit/report).
 
 Every run here is a short version (``sim.duration`` well under a second) of a shipped
 scenario; the full reproduction is never run by the tests.
@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import shutil
 from pathlib import Path
 
@@ -18,9 +17,7 @@ import iicontrol.experiments.reproduce as reproduce_module
 from iicontrol.cli import main
 from iicontrol.errors import ConfigError, UnknownNameError
 from iicontrol.experiments.reproduce import parse_chapters, reproduce, select_scenarios
-from iicontrol.report.claim_types import Claim, Tuning
-from iicontrol.report.claims import evaluate_claim, evaluate_claims, verdict_of
-from iicontrol.report.collect import ScenarioOutput, read_scenario, variants_by_run
+from iicontrol.report.collect import read_scenario, variants_by_run
 
 SHORT = {"sim.duration": 0.5}
 
@@ -46,13 +43,14 @@ def test_writes_run_directories_summaries_and_report(reproduced):
         for name in ("config.toml", "timeseries.parquet", "metrics.json"):
             assert (scn / variant / name).is_file()
     assert (scn / "summary.json").is_file() and (scn / "fingerprint.json").is_file()
+    assert (scn / "flight.gif").read_bytes()[:6] == b"GIF89a"  # the flight animation (0.5 s at 3x: 2 frames)
     assert sorted(p.stem for p in (scn / "figures").glob("*.png")) == sorted(
         ["path_3d", "path_xy", "euler_angles", "control_inputs", "position_error", "rotor_forces"]
     )
     for name in ("summary.csv", "summary.md", "report.html", "provenance.json"):
         assert (out / name).is_file()
     assert not (out / "errors.txt").exists()
-    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no staging left behind
+    assert [p.name for p in out.iterdir() if p.name.startswith(".")] == [".iicontrol-run.json"]  # no staging left
 
 
 def test_the_runner_gets_the_reproduce_bar_as_its_progress_argument(tmp_path, monkeypatch):
@@ -80,6 +78,7 @@ def test_summary_csv_has_one_row_per_run_with_the_run_metrics(reproduced):
     assert [(r["scenario"], r["variant"], r["status"]) for r in rows] == [
         ("ch5-nominal", "ii", "ok"),
         ("ch5-nominal", "backstepping", "ok"),
+        ("ch5-nominal", "backstepping-matched", "ok"),
     ]
     for row in rows:
         metrics = json.loads((out / "ch5-nominal" / row["variant"] / "metrics.json").read_text())
@@ -224,168 +223,7 @@ def test_chapter_selection():
     ]
 
 
-# --------------------------------------------------------------------------- claims table
-def _out(name: str, metrics: dict[str, dict], summary: dict | None = None) -> ScenarioOutput:
-    return ScenarioOutput(name=name, path=Path(name), metrics=metrics, summary=summary or {})
-
-
-@pytest.mark.parametrize(
-    ("holds", "n", "verdict"),
-    [
-        ([True, True], 2, "confirmed"),
-        ([False, False], 2, "refuted"),
-        ([True, False], 2, "depends on tuning"),
-        ([False, True], 2, "depends on tuning"),
-        ([True, None], 2, "partial"),
-        ([None, None], 2, "not run"),
-        ([True], 1, "confirmed"),
-        ([False], 1, "refuted"),
-        (["tie", "tie"], 2, "no difference"),
-        (["holds", "tie"], 2, "depends on tuning"),
-        (["reversed", "tie"], 2, "depends on tuning"),
-        (["tie", None], 2, "partial"),
-    ],
-)
-def test_verdict_rules(holds, n, verdict):
-    assert verdict_of(holds, n) == verdict
-
-
-CHATTER = Claim(
-    id="t",
-    text="a chatters less than b",
-    thesis="x",
-    metric="tv_tau",
-    tunings=(
-        Tuning("thesis", (("s", "a"),), (("s", "b"),)),
-        Tuning("matched", (("s", "a-matched"),), (("s", "b-matched"),)),
-    ),
-)
-
-
-def test_ordering_claim_confirmed_refuted_and_matched_fallback():
-    both = _out("s", {"a": {"tv_tau": 1.0}, "b": {"tv_tau": 2.0}, "a-matched": {"tv_tau": 1.5}})
-    result = evaluate_claim(CHATTER, {"s": both})
-    assert result.verdict == "confirmed"  # matched: a-matched (1.5) against b's thesis run (2.0)
-    assert [s.run for s in result.tuning("matched").sides] == ["s/a-matched", "s/b"]
-    reversed_ = _out("s", {"a": {"tv_tau": 3.0}, "b": {"tv_tau": 2.0}, "b-matched": {"tv_tau": 1.0}})
-    assert evaluate_claim(CHATTER, {"s": reversed_}).verdict == "refuted"
-    only_thesis = _out("s", {"a": {"tv_tau": 1.0}, "b": {"tv_tau": 2.0}})
-    assert evaluate_claim(CHATTER, {"s": only_thesis}).verdict == "partial"
-    assert evaluate_claim(CHATTER, {}).verdict == "not run"
-
-
-def test_values_within_one_percent_tie():
-    close = _out("s", {"a": {"tv_tau": 1.000}, "b": {"tv_tau": 1.005}, "a-matched": {"tv_tau": 0.996}})
-    result = evaluate_claim(CHATTER, {"s": close})
-    assert [t.outcome for t in result.tunings] == ["tie", "tie"] and result.verdict == "no difference"
-    assert "equal within 1%" in result.tunings[0].text
-
-
-def test_divergence_outranks_the_metric():
-    # a diverged run loses whatever its metric; of two diverged runs the later one wins
-    out = _out(
-        "s",
-        {
-            "a": {"tv_tau": 9.0, "status": "ok"},
-            "b": {"tv_tau": 0.1, "status": "diverged", "diverged_at": 3.0},
-        },
-    )
-    assert evaluate_claim(CHATTER, {"s": out}).tunings[0].holds is True
-    out = _out(
-        "s",
-        {"a": {"status": "diverged", "diverged_at": 2.0}, "b": {"status": "diverged", "diverged_at": 5.0}},
-    )
-    assert evaluate_claim(CHATTER, {"s": out}).tunings[0].holds is False
-
-
-def test_bound_claim_and_null_as_infinity():
-    bound = Claim(
-        id="b",
-        text="both accurate",
-        thesis="x",
-        metric="err",
-        kind="bound",
-        runs=((("s", "a"),), (("s", "b"),)),
-        bound=0.01,
-    )
-    assert (
-        evaluate_claim(bound, {"s": _out("s", {"a": {"err": 1e-3}, "b": {"err": 2e-3}})}).verdict
-        == "confirmed"
-    )
-    assert (
-        evaluate_claim(bound, {"s": _out("s", {"a": {"err": 1e-3}, "b": {"err": 0.2}})}).verdict == "refuted"
-    )
-    assert evaluate_claim(bound, {"s": _out("s", {"a": {"err": 1e-3}, "b": {}})}).verdict == "not comparable"
-    robust = Claim(
-        id="r",
-        text="a tolerates more",
-        thesis="x",
-        metric="A",
-        better="higher",
-        null_value=math.inf,
-        tunings=(Tuning("thesis", (("m", "a"),), (("m", "b"),)),),
-    )
-    res = evaluate_claim(robust, {"m": _out("m", {"a": {"A": None}, "b": {"A": 1.7}})})
-    assert res.verdict == "confirmed" and res.tunings[0].sides[0].value == math.inf
-
-
-def test_runner_claims_take_the_place_of_the_builtin_claim_they_name():
-    documented = {  # the format of the claims module docstring, with a built-in claim's id
-        "id": "ch6-variance",
-        "claim": "I&I observer variance smaller",
-        "metric": "vel_est_err_std",
-        "tunings": [
-            {
-                "label": "thesis",
-                "claimed": {"run": "ii", "value": 0.05},
-                "versus": {"run": "luenberger", "value": 0.002},
-            },
-            {"label": "matched", "holds": False},
-        ],
-    }
-    results = evaluate_claims([_out("ch6-observers", {}, {"claims": [documented]})])
-    ids = [r.id for r in results]
-    assert ids.count("ch6-variance") == 1 and "ch6-mean" in ids  # the other ch6 claim stays
-    own = results[ids.index("ch6-variance")]
-    assert own.source == "ch6-observers" and own.verdict == "refuted"  # reversed (0.05 > 0.002), fails
-    assert own.tunings[0].sides[0].run == "ch6-observers/ii"
-
-
-def test_runner_claims_in_block_and_comparison_shapes():
-    blocks = {  # ch6 runner shape: <label>_tuning blocks with "holds"
-        "id": "ch6-observer-variance",
-        "claim": "I&I smaller variance",
-        "thesis_tuning": {"vel_est_err_std_ii": [0.05, 0.05, 0.05], "holds": False},
-        "matched_tuning": {"vel_est_err_std_ii": [0.01, 0.01, 0.01], "holds": True},
-    }
-    comparisons = {  # ch7 runner shape: a comparisons list naming the runs, with its own verdict
-        "id": "ch7-l1-smoother",
-        "claim": "L1 smoother",
-        "comparisons": [
-            {"comparison": "thesis-style", "ii": "ii-adaptive", "l1": "l1-adaptive", "holds": True},
-            {"comparison": "equal poles", "ii": "ii-adaptive", "l1": "l1-adaptive-matched", "holds": False},
-        ],
-        "verdict": "depends on tuning",
-    }
-    runs = {"ii-adaptive": {"status": "ok"}, "l1-adaptive": {"status": "ok"}, "l1-adaptive-matched": {}}
-    results = evaluate_claims(
-        [
-            _out("ch6-observers", {}, {"claims": [blocks]}),
-            _out("ch7-adaptive", runs, {"claims": [comparisons]}),
-        ]
-    )
-    by_id = {r.id: r for r in results}
-    assert "ch6-variance" not in by_id and "ch7-smoothness" not in by_id  # replaced (replaced_by)
-    ch6 = by_id["ch6-observer-variance"]
-    assert [t.label for t in ch6.tunings] == ["thesis", "matched"] and ch6.verdict == "depends on tuning"
-    ch7 = by_id["ch7-l1-smoother"]
-    assert [t.holds for t in ch7.tunings] == [True, False]
-    assert [s.run for s in ch7.tunings[1].sides] == [
-        "ch7-adaptive/ii-adaptive",
-        "ch7-adaptive/l1-adaptive-matched",
-    ]
-
-
+# --------------------------------------------------------------------------- reading run directories
 def test_column_oriented_variants_are_transposed(tmp_path):
     table = {"status": {"run 1": "ok", "run 2": "diverged"}, "b": {"run 1": 1.5, "run 2": None}}
     assert variants_by_run(table) == {

@@ -108,8 +108,8 @@ def test_stability_map_writes_table_and_figures(tmp_path: Path) -> None:
             "--set", "stability_map.frequency_multipliers=[1.0, 2.0]"]  # fmt: skip
     assert main(["run", "ch5-stability-map", "--out", str(out), *args]) == 0
     table = pd.read_parquet(out / "table.parquet")
-    assert len(table) == 3 * 3 * 2
-    assert set(table["controller"]) == {"ii", "ii-literal", "backstepping"}
+    assert len(table) == 4 * 3 * 2
+    assert set(table["controller"]) == {"ii", "ii-literal", "backstepping", "backstepping-matched"}
     assert sorted(table["amplitude"].unique()) == pytest.approx([0.5, math.sqrt(10.0), 20.0])
     assert (table["stable"] == (table["status"] == "ok") & (table["pos_err_max_last_10"] < 0.5)).all()
     assert not table.loc[table["amplitude"] == 20.0, "stable"].any()  # far beyond every boundary

@@ -28,10 +28,11 @@ OVERRIDES = {
     "disturbance.kind": "uniform",
 }
 N_RUNS = 2 * 3 * 2 * 2  # variants x amplitudes x mu x seeds
+THESIS_PAIR = ["ii", "backstepping"]  # the two thesis-tuned variants (the scenario also ships a matched tuning)
 
 
 def sweep(**kwargs):
-    args = {"seeds": 2, "overrides": OVERRIDES, "chunk_size": 5, **kwargs}
+    args = {"seeds": 2, "variants": THESIS_PAIR, "overrides": OVERRIDES, "chunk_size": 5, **kwargs}
     return run_sweep("ch5-nominal", GRID, **args)
 
 
@@ -174,6 +175,10 @@ def test_cli_sweep_exit_codes(tmp_path: Path, capsys, monkeypatch) -> None:
         "sim.duration=0.5",
         "--chunk-size",
         "1",
+        "--variant",
+        "ii",
+        "--variant",
+        "backstepping",
     ]
     monkeypatch.setattr(sweep_runner, "run_chunk", FailingChunks({1}))
     assert main([*args, "--out", str(out)]) == 1

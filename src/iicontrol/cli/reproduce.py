@@ -42,6 +42,10 @@ def reproduce_command(
         str, typer.Option("--format", help="time-series format: parquet, csv or mat")
     ] = "parquet",
     no_report: Annotated[bool, typer.Option("--no-report", help="skip report.html")] = False,
+    tune_budget: Annotated[
+        int | None,
+        typer.Option("--tune-budget", help="candidates per controller of the each-tuned step (default 48; 0: none)"),
+    ] = None,
 ) -> int:
     """Run every thesis scenario (docs/model.md, Thesis experiments); write summary.csv, summary.md and report.html."""
     from ..experiments.reproduce import reproduce
@@ -56,9 +60,20 @@ def reproduce_command(
         out, chapters=chapters, scenarios=scenario, jobs=jobs, force=force,
         overrides=parse_overrides(set_),
         fmt=fmt, progress=interactive, report=not no_report, on_event=log,
+        tune_budget=_tune_budget(tune_budget),
     )  # fmt: skip
     _print_outcome(outcome)
     return EXIT_FAILED if outcome.failed else EXIT_OK
+
+
+def _tune_budget(value: int | None) -> int:
+    from ..experiments.tuning import DEFAULT_BUDGET, MIN_BUDGET
+
+    if value is None:
+        return DEFAULT_BUDGET
+    if value != 0 and value < MIN_BUDGET:
+        raise ConfigError(f"--tune-budget: must be 0 (no tuning) or at least {MIN_BUDGET} candidates (got {value})")
+    return value
 
 
 def report_command(

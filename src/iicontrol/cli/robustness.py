@@ -130,6 +130,9 @@ def sweep_command(
     out: Annotated[
         Path | None, typer.Option("--out", help="sweep directory (default out/SCENARIO-sweep)")
     ] = None,
+    force: Annotated[
+        bool, typer.Option("--force", help="start over in a directory holding a different sweep")
+    ] = False,
 ) -> None:
     """Run a parameter sweep (docs/model.md, Grids and sweeps): one Parquet row per run; resumable; local or Dask."""
     from ..analysis.sweep import RESULTS, SweepError, SweepInterrupted, run_sweep
@@ -139,7 +142,7 @@ def sweep_command(
         outcome = run_sweep(
             scenario, grid or [], seeds=seeds, variants=variant, overrides=parse_overrides(set_), out=target,
             executor=executor, scheduler=scheduler, workers=workers, chunk_size=chunk_size,
-            progress=sys.stderr.isatty(),
+            progress=sys.stderr.isatty(), force=force,
         )  # fmt: skip
     except SweepError as exc:
         print(f"error: {exc}", file=sys.stderr)

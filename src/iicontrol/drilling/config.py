@@ -7,8 +7,10 @@ Sections: ``[scenario]``, ``[sim]``, ``[plant]``, ``[initial]``,
 validation by the scenario registry (:mod:`iicontrol.scenarios.registry`, with
 :func:`iicontrol.overrides.apply_overrides`), the same loader as the quadrotor's.
 Units are SI; the independent variable is the drilled distance ``s`` in m, so
-``sim.duration`` and the step ``sim.ds`` (alias ``sim.dt``) are in m. Unknown
-keys are errors; every error names the dotted field and the allowed range.
+``sim.duration`` and the step ``sim.ds`` (alias ``sim.dt``) are in m, and the duration
+must be a whole number of steps. Unknown keys are errors (a near miss gets a "did you
+mean"); every error names the dotted field and the allowed range. A validated
+configuration is immutable: assigning a field raises :class:`~iicontrol.errors.ConfigError`.
 
 Defaults: thesis §8.4 ((8.31)-(8.34)) where it gives numbers, otherwise the
 documented choices of docs/errata.md (chapter 8): the regularized C_f reading,
@@ -18,22 +20,21 @@ zero history, the I&I and L1 gains below.
 
 from __future__ import annotations
 
-import math
 import re
 from collections.abc import Mapping
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from ..errors import ConfigError
-from ..overrides import format_validation_error
+from ..validation import ConfigTable, Integer, Real, config_error, name_tables
 from .model import CF_SINGULAR_THRESHOLD, DrillingParams, check_constant_point
 
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-Finite = Annotated[float, Field(allow_inf_nan=False)]
+Positive = Annotated[Real, Field(gt=0, allow_inf_nan=False)]
+Finite = Annotated[Real, Field(allow_inf_nan=False)]
+NonNegative = Annotated[Real, Field(ge=0, allow_inf_nan=False)]
 
 
-class _Model(BaseModel):
+class _Model(ConfigTable):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
@@ -46,18 +47,18 @@ class ScenarioSection(_Model):
     plant: Literal["drilling"] = "drilling"
     runner: str = "variants"
     figures: str = "drilling_comparison"
-    chapter: Annotated[int, Field(ge=4, le=8)] = 8
+    chapter: Annotated[Integer, Field(ge=4, le=8)] = 8
 
 
 class SimSection(_Model):
     """``[sim]``: fixed-step integration over the drilled distance (classical RK4 by default)."""
 
-    duration: Annotated[float, Field(gt=0, le=1e5, allow_inf_nan=False)] = 200.0
-    ds: Annotated[float, Field(gt=0, le=10.0, allow_inf_nan=False)] = 1e-3
+    duration: Annotated[Real, Field(gt=0, le=1e5, allow_inf_nan=False)] = 200.0
+    ds: Annotated[Real, Field(gt=0, le=10.0, allow_inf_nan=False)] = 1e-3
     integrator: Literal["rk4", "heun", "euler"] = "rk4"
     control: Literal["continuous"] = "continuous"
-    seed: Annotated[int, Field(ge=0)] = 0
-    save_every: Annotated[int, Field(ge=1)] = 10
+    seed: Annotated[Integer, Field(ge=0)] = 0
+    save_every: Annotated[Integer, Field(ge=1)] = 10
     metrics_window: tuple[Finite, Finite] = (150.0, 200.0)
     divergence_error: Positive = 1.0
 
@@ -75,8 +76,15 @@ class SimSection(_Model):
     def _check(self) -> SimSection:
         if self.metrics_window[0] > self.metrics_window[1]:
             raise ValueError(f"sim.metrics_window: need lo <= hi, got {list(self.metrics_window)}")
-        if self.duration / self.ds > 5e7:
-            raise ValueError(f"sim.ds: duration/ds = {self.duration / self.ds:.3g} steps; allowed <= 5e7")
+        steps = self.duration / self.ds
+        if steps > 5e7:
+            raise ValueError(f"sim.ds: duration/ds = {steps:.3g} steps; allowed <= 5e7")
+        if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+            # checked here, before any output directory is created: the distance is never rounded
+            raise ValueError(
+                f"duration {self.duration} must be a whole number of steps ds = {self.ds} "
+                f"(got {steps:.6g} steps; e.g. sim.duration = {max(1, round(steps)) * self.ds:.10g})"
+            )
         return self
 
 
@@ -102,7 +110,7 @@ class PlantSection(_Model):
     F_pad_max: Positive = _DEFAULTS.F_pad_max
     V_offset: Finite = 0.0
     V_amplitude: Finite = 0.0
-    V_frequency: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
+    V_frequency: NonNegative = 0.0
 
     @model_validator(mode="after")
     def _check(self) -> PlantSection:
@@ -142,7 +150,7 @@ class ReferenceSection(_Model):
 
     kind: Literal["sine-ramp", "piecewise-psi"] = "sine-ramp"
     amplitude: Finite = 0.1
-    frequency: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.05
+    frequency: NonNegative = 0.05
     slope: Finite = 0.005
     offset: Finite = 0.0
     psi_breakpoints: list[Positive] = Field(default_factory=lambda: [50.0, 120.0])
@@ -227,7 +235,7 @@ class OpenLoopInner(_Model):
     controller: Literal["open-loop"]
     F_offset: Finite = 0.0
     F_amplitude: Finite = 0.0
-    F_frequency: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
+    F_frequency: NonNegative = 0.0
 
 
 Inner = Annotated[IIInner | L1Inner | KnownInner | OpenLoopInner, Field(discriminator="controller")]
@@ -249,11 +257,11 @@ class ParameterProcess(_Model):
     kind: Literal["constant", "gauss"] = "constant"
     value: Positive | None = None
     mean: Positive | None = None
-    sd: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None
+    sd: NonNegative | None = None
     lo: Positive | None = None
     hi: Positive | None = None
     hold: Positive = 5.0
-    tau: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 1.0
+    tau: NonNegative = 1.0
 
 
 class UncertaintySection(_Model):
@@ -351,10 +359,13 @@ def validate_config(data: Mapping[str, Any]) -> DrillingConfig:
     try:
         return DrillingConfig.model_validate(dict(data))
     except ValidationError as exc:
-        raise ConfigError(_TAG_IN_PATH.sub("inner", format_validation_error(exc))) from None
+        error = config_error(exc, model=DrillingConfig)
+        raise type(error)(_TAG_IN_PATH.sub("inner", str(error))) from None
 
 
 def steps_of(cfg: DrillingConfig) -> int:
-    """Return the number of steps covering ``sim.duration`` (rounded when within 1e-9 steps)."""
-    q = cfg.sim.duration / cfg.sim.ds
-    return int(round(q)) if abs(q - round(q)) < 1e-9 * max(1.0, q) else int(math.ceil(q))
+    """Return the number of steps of ``sim.duration`` (a whole number of ``sim.ds``, checked by validation)."""
+    return int(round(cfg.sim.duration / cfg.sim.ds))
+
+
+name_tables(DrillingConfig)

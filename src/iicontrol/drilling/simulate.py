@@ -42,6 +42,7 @@ from . import kernel as kn
 from .adaptive_ii import REFERENCE_LAWS
 from .config import DrillingConfig, IIInner, KnownInner, L1Inner, OpenLoopInner, steps_of
 from .model import CF_FORMULAS, input_gain, l1_parameters, singular_K_anis
+from .quantities import column_quantities, metric_quantities, window_metric
 from .signals import constant_signal, gauss_signal, piecewise_psi
 
 II_ESTIMATES = ("theta1", "theta2", "theta3", "theta4")
@@ -225,4 +226,8 @@ def simulate_drilling(config: DrillingConfig, name: str = "run") -> Result:
         metrics["estimates_final"] = {nm: float(columns[f"{nm}_hat"][-1]) for nm in est_names}
         metrics["true_final"] = {nm: float(columns[nm][-1]) for nm in est_names}
     extras = {"final_state": xf}
-    return Result(name=name, config=cfg.resolved(), columns=columns, metrics=metrics, extras=extras)
+    quantities = column_quantities(ctrl) | metric_quantities()
+    quantities |= {k: q for k in metrics if (q := window_metric(k)) is not None}
+    return Result(
+        name=name, config=cfg.resolved(), columns=columns, metrics=metrics, extras=extras, quantities=quantities
+    )

@@ -91,7 +91,7 @@ def run_cf_table(request: RunRequest) -> ScenarioOutcome:
         "all_ok": bool((table["status"] == "ok").all()),
     }
     if request.out is not None:
-        with staged_output(request.out) as tmp:
+        with staged_output(request.out, force=request.force) as tmp:
             cols = {c: table[c].to_numpy() for c in table.columns}
             write_timeseries(tmp / "table.parquet", cols, "parquet")
             table.to_csv(tmp / "table.csv", index=False)

@@ -305,7 +305,7 @@ def run_observers(request: RunRequest) -> ScenarioOutcome:
     if request.out is not None:
         from ..plots.maps import tradeoff as tradeoff_figure
 
-        with staged_output(request.out) as tmp:
+        with staged_output(request.out, force=request.force) as tmp:
             for name, res in results.items():
                 write_run(res, tmp / name, request.fmt)
             draw_comparison(scn, results, tmp / "figures", scn.name)

@@ -83,6 +83,7 @@ def run_scenario(
     out: str | Path | None = None,
     fmt: str = "parquet",
     progress: bool | ProgressFactory | None = None,
+    force: bool = False,
 ) -> ScenarioOutcome:
     """Load a scenario, check the request, and run it with its runner.
 
@@ -95,6 +96,8 @@ def run_scenario(
         out: Directory to write; None keeps results in memory only.
         fmt: Time-series format: ``parquet``, ``csv`` or ``mat``.
         progress: True for a progress bar on the terminal, a :data:`ProgressFactory`, or None/False.
+        force: Replace the whole of ``out`` (docs/run-directories.md); otherwise variants of an earlier run
+            there are kept when their configuration matches, and another scenario's run is refused.
 
     Raises:
         ConfigError: On bad input (before anything runs).
@@ -102,8 +105,6 @@ def run_scenario(
     """
     if fmt not in TIMESERIES_FORMATS:
         raise ConfigError(f"--format: unknown format {fmt!r}; allowed: {', '.join(TIMESERIES_FORMATS)}")
-    if out is not None and Path(out).exists() and not Path(out).is_dir():
-        raise ConfigError(f"--out: {out} exists and is not a directory")
     scn, variants = select_variants(load_scenario(scenario), variant, controller)
     if progress is True:
         progress = rich_progress
@@ -114,5 +115,6 @@ def run_scenario(
         out=Path(out) if out is not None else None,
         fmt=fmt,
         progress=progress or None,
+        force=force,
     )
     return run_request(request)

@@ -15,7 +15,15 @@ runner, into ``out/<scenario>/``, then writes
 SHA-256 of its resolved, validated configurations (every variant, after the
 ``--set`` overrides), the time-series format, the package version and the git
 commit. A scenario whose fingerprint is unchanged is not rerun (``force=True``
-reruns it); uncommitted code changes do not change the fingerprint.
+reruns it); uncommitted code changes do not change the fingerprint. What is reused
+is checked first (:func:`reuse_problem`): every file as its marker lists it (size,
+SHA-256), ``summary.json`` and each ``metrics.json`` parse as JSON objects, every
+Parquet file reads with the rows and columns it was written with, and the
+fingerprint's package version is this one; anything else is rerun.
+
+**The tree.** ``out`` is held by one reproduction at a time (a second one is refused) and
+marked as a reproduction tree (docs/run-directories.md); each scenario directory is a run
+directory published whole by its runner; files the user put in ``out`` are left alone.
 
 **Failures.** A diverging simulation is a result (status ``diverged``). A scenario
 that cannot run at all (bad configuration, a runner error) is recorded with status
@@ -39,14 +47,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .. import rundir
 from ..errors import ConfigError, UnknownNameError
-from ..io import atomic_file, ensure_writable_parent, write_json
+from ..io import atomic_file, write_json
 from ..report.claims import evaluate_claims
 from ..report.collect import chapter_of, collect_outputs
 from ..report.provenance import collect_provenance, git_commit, package_version
 from ..report.summary import summary_markdown, summary_rows, write_summary_csv, write_summary_md
 from ..scenarios.registry import load_scenario, scenario_names
 from ..sim.result import TIMESERIES_FORMATS
+from .animations import animate_reproduction
 from .common import ProgressFactory
 from .registry import run_scenario
 
@@ -216,9 +226,21 @@ def read_fingerprint(directory: Path) -> dict[str, Any]:
     return data if isinstance(data, dict) else {}
 
 
-def _is_current(directory: Path, digest: str) -> bool:
-    has_output = (directory / "summary.json").is_file() or (directory / "table.parquet").is_file()
-    return has_output and read_fingerprint(directory).get("fingerprint") == digest
+def reuse_problem(directory: Path, digest: str) -> str | None:
+    """Why the outputs in ``directory`` cannot be reused for fingerprint ``digest`` (None: they can).
+
+    Checks the fingerprint and its package version, the marker's file list (size and SHA-256 of every file),
+    that ``summary.json`` and every ``metrics.json`` parse as JSON objects, and that every Parquet file reads
+    with the rows and columns it was written with.
+    """
+    if not directory.is_dir():
+        return "no outputs yet"
+    fingerprint = read_fingerprint(directory)
+    if fingerprint.get("fingerprint") != digest:
+        return "inputs changed" if fingerprint else "no fingerprint"
+    if fingerprint.get("package_version") != package_version():
+        return f"written by iicontrol {fingerprint.get('package_version')}, this is {package_version()}"
+    return rundir.run_problem(directory)
 
 
 # --------------------------------------------------------------------------- running
@@ -344,6 +366,7 @@ def reproduce(
     progress: bool = False,
     report: bool = True,
     on_event: EventHook | None = None,
+    tune_budget: int | None = None,
 ) -> ReproduceOutcome:
     """Run every selected scenario into ``out`` and write the summaries and the report.
 
@@ -358,6 +381,8 @@ def reproduce(
         progress: Draw a progress bar on stderr (scenario / variant, runs done, elapsed, remaining).
         report: Build ``out/report.html``.
         on_event: Called with one line per scenario started, finished, reused or failed.
+        tune_budget: Candidates per controller of the each-tuned step (chapters 5-7,
+            :mod:`~iicontrol.experiments.tuning`); None or 0: no tuning; skipped with ``overrides``.
 
     Returns:
         A :class:`ReproduceOutcome`.
@@ -372,10 +397,19 @@ def reproduce(
     if fmt not in TIMESERIES_FORMATS:
         raise ConfigError(f"--format: unknown format {fmt!r}; allowed: {', '.join(TIMESERIES_FORMATS)}")
     selected = select_scenarios(parse_chapters(chapters), scenarios)
-    out = Path(out)
-    ensure_writable_parent(out / "summary.csv")
     overrides = dict(overrides or {})
     emit = on_event or (lambda _line: None)
+    with rundir.claim_directory(out, "reproduce"):
+        return _reproduce(
+            Path(out), selected, jobs=jobs, force=force, overrides=overrides, fmt=fmt, progress=progress,
+            report=report, emit=emit, chapters=chapters, t0=t0, tune_budget=tune_budget,
+        )  # fmt: skip
+
+
+def _reproduce(
+    out: Path, selected: list[tuple[str, int | None]], *, jobs: int, force: bool, overrides: dict[str, Any],
+    fmt: str, progress: bool, report: bool, emit: EventHook, chapters: Any, t0: float, tune_budget: int | None = None,
+) -> ReproduceOutcome:  # fmt: skip
 
     runs: list[ScenarioRun] = []
     todo: list[ScenarioRun] = []
@@ -393,10 +427,13 @@ def reproduce(
         runs.append(run)
         if run.state == "error":
             continue
-        if not force and run.fingerprint and _is_current(out / name, run.fingerprint):
+        problem = "rerun asked for" if force else reuse_problem(out / name, run.fingerprint or "")
+        if problem is None:
             run.state, run.wall_s = "cached", read_fingerprint(out / name).get("wall_s")
-            emit(f"{name}: unchanged since the last run (fingerprint {run.fingerprint[:12]}), not rerun")
+            emit(f"{name}: unchanged since the last run (fingerprint {(run.fingerprint or '')[:12]}), not rerun")
         else:
+            if (out / name).exists() and problem not in ("inputs changed", "no fingerprint", "rerun asked for"):
+                emit(f"{name}: earlier outputs not reused: {problem}")
             todo.append(run)
 
     total = sum(max(len(r.variants), 1) for r in runs)
@@ -407,6 +444,12 @@ def reproduce(
             _run_serial(todo, out, overrides, fmt, bar, done, emit)
         else:
             _run_parallel(todo, out, overrides, fmt, bar, done, emit, jobs)
+    if tune_budget and overrides:
+        emit("each tuned: skipped (it tunes the shipped scenarios as they are; --set overrides were given)")
+    elif tune_budget:
+        from .tuning import run_each_tuned
+
+        run_each_tuned(out, budget=tune_budget, chapters=sorted({c for _, c in selected if c}), emit=emit, fmt=fmt)
     wall = time.perf_counter() - t0
     return _finish(out, runs, wall, jobs=jobs, overrides=overrides, report=report, chapters=chapters)
 
@@ -417,17 +460,18 @@ def _record(
     run.wall_s, run.error, run.traceback = result
     if run.error is None:
         run.state = "ran"
-        write_json(
-            out / run.name / FINGERPRINT_FILE,
-            {
-                "fingerprint": run.fingerprint,
-                "scenario": run.name,
-                "variants": run.variants,
-                "package_version": package_version(),
-                "git_commit": git_commit(),
-                "wall_s": run.wall_s,
-            },
-        )
+        with rundir.DirectoryLock(out / run.name, wait=True):
+            write_json(
+                out / run.name / FINGERPRINT_FILE,
+                {
+                    "fingerprint": run.fingerprint,
+                    "scenario": run.name,
+                    "variants": run.variants,
+                    "package_version": package_version(),
+                    "git_commit": git_commit(),
+                    "wall_s": run.wall_s,
+                },
+            )
         emit(f"{run.name}: done in {run.wall_s:.1f} s ({_plural(len(run.variants), 'variant')})")
     else:
         run.state = "error"
@@ -439,10 +483,10 @@ def _plural(n: int, word: str) -> str:
 
 
 def _clear_fingerprint(out: Path, name: str) -> None:
-    try:
-        (out / name / FINGERPRINT_FILE).unlink()
-    except FileNotFoundError:
-        pass
+    if rundir.read_marker(out / name) is None:
+        return  # not a directory written with a file list: never touched here
+    with rundir.DirectoryLock(out / name, wait=True):
+        (out / name / FINGERPRINT_FILE).unlink(missing_ok=True)
 
 
 def _run_serial(
@@ -506,6 +550,7 @@ def _finish(
     out: Path, runs: list[ScenarioRun], wall: float, *, jobs: int, overrides: dict[str, Any], report: bool,
     chapters: Any,
 ) -> ReproduceOutcome:  # fmt: skip
+    animate_reproduction(out, [r.name for r in runs if r.state != "error"])  # ch5-nominal/, ch5-offset/flight.gif
     outputs = collect_outputs(out)
     info: dict[str, dict[str, Any]] = {
         r.name: {"chapter": r.chapter, "wall_s": r.wall_s, "cached": r.state == "cached", "error": r.error}

@@ -162,7 +162,7 @@ def run_stability_map(request: RunRequest) -> ScenarioOutcome:
         "(None: every tested amplitude was stable)",
     }
     if request.out is not None:
-        with staged_output(request.out) as tmp:
+        with staged_output(request.out, force=request.force) as tmp:
             table.to_parquet(tmp / "table.parquet", index=False)
             fig = tmp / "figures"
             for v in configs:
@@ -281,7 +281,7 @@ def run_robustness_bound(request: RunRequest) -> ScenarioOutcome:
         "wall_seconds": time.perf_counter() - start,
     }
     if request.out is not None:
-        with staged_output(request.out) as tmp:
+        with staged_output(request.out, force=request.force) as tmp:
             table.to_parquet(tmp / "table.parquet", index=False)
             maps.bound_vs_simulation(
                 table, summary["certified_amplitude"], summary["tolerated_amplitude"],
@@ -376,7 +376,7 @@ def run_k_sensitivity(request: RunRequest) -> ScenarioOutcome:
         "wall_seconds": time.perf_counter() - start,
     }
     if request.out is not None:
-        with staged_output(request.out) as tmp:
+        with staged_output(request.out, force=request.force) as tmp:
             table.to_parquet(tmp / "table.parquet", index=False)
             maps.k_sensitivity(table, tmp / "figures" / "k_sensitivity", f"{scn.name}: assumed thrust coefficient k")
             write_json(tmp / "summary.json", summary)

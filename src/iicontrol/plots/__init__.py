@@ -8,13 +8,23 @@ package is cheap):
   ``position_error``, ``estimation_error``, ``parameter_estimates``, ``rotor_forces``);
 - :mod:`iicontrol.plots.sets`: the thesis figure sets (``chapter5_comparison``,
   ``chapter5_uncertain``, ``chapter6_observers``, ``chapter7_adaptive``);
-- :mod:`iicontrol.plots.runs`: ``plot_run``, the figures of one run directory;
+- :mod:`iicontrol.plots.runs`: ``plot_run``, the figures of one run directory, and
+  ``plot_results``, chosen columns of any runs overlaid (``Result.plot``, ``iicontrol plot``);
+- :mod:`iicontrol.plots.animation`: flight videos (``animate_runs``, ``iicontrol animate``) and
+  ``render_rgb_frame``, the same frame for the Gymnasium environment's ``rgb_array`` rendering;
+- :mod:`iicontrol.plots.captions`: the thesis figure each figure reproduces (``caption``);
 - :mod:`iicontrol.plots.maps`: ``stability_heatmap``, ``stability_boundaries``, ``tradeoff``,
   ``bound_vs_simulation``, ``k_sensitivity``;
 - :mod:`iicontrol.plots.drilling`: the chapter 8 figures (``plot_drilling_comparison``,
   ``plot_drilling_run``, ``parameter_trace_figure``).
 
-Every figure is written as PNG and SVG, atomically and deterministically.
+Every figure is written as PNG and SVG, atomically and deterministically. Each controller
+has one colour in every figure and each run on a figure its own line style; long time series
+get a second panel with the first 1.5 s (:mod:`iicontrol.plots._common`).
+
+The package draws anything with ``name``, ``config``, ``columns`` and ``metrics`` and imports
+nothing of the simulators (``sim/``, ``quadrotor/``, ``drilling/``), so that
+:meth:`iicontrol.sim.result.Result.plot` can call it without an import cycle.
 """
 
 from __future__ import annotations
@@ -38,6 +48,10 @@ _EXPORTS = {
     "drilling_comparison": "sets",
     "draw_figures": "sets",
     "plot_run": "runs",
+    "plot_results": "runs",
+    "animate_runs": "animation",
+    "render_rgb_frame": "animation",
+    "caption": "captions",
     "stability_heatmap": "maps",
     "stability_boundaries": "maps",
     "tradeoff": "maps",

@@ -8,12 +8,20 @@ figure is left open. Matplotlib is imported only inside functions, so importing
 
 Output is deterministic: the SVG id salt is fixed (``svg.hashsalt``) and no date
 is written into the SVG metadata, so the same data give byte-identical files.
+
+Styles: every controller has one colour in every figure (:func:`controller_colour`, keyed by
+the run's controller and observer), and the runs drawn on one figure get distinct line styles
+(solid, dashed, dash-dot, dotted; the first one wider), so a curve that lies on another one
+stays visible. Numbers on the axes are written without an offset (``axes.formatter.useoffset``
+off) and a y range is never narrower than :data:`MIN_RELATIVE_SPAN` of its largest magnitude
+(:func:`ensure_min_span`), so round-off noise is not blown up to fill a panel.
 """
 
 from __future__ import annotations
 
 import contextlib
 import math
+import zlib
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -35,6 +43,7 @@ _RC = {
     "grid.alpha": 0.3,
     "legend.fontsize": "small",
     "axes.titlesize": "medium",
+    "axes.formatter.useoffset": False,
 }
 
 _COLOURS = (
@@ -50,20 +59,141 @@ _COLOURS = (
     "#bcbd22",
 )
 
+CONTROLLER_COLOURS: dict[str, str] = {
+    "ii": "#1f77b4",
+    "backstepping": "#d62728",
+    "ii-adaptive": "#2ca02c",
+    "l1-adaptive": "#ff7f0e",
+    "ii-literal": "#9467bd",
+    "euler-pid": "#8c564b",
+    "ideal": "#7f7f7f",
+    "ii + ii observer": "#17becf",
+    "ii + luenberger observer": "#e377c2",
+}
+"""Colour of each controller (with its observer, where one is used), the same in every figure."""
+
+LINESTYLES: tuple[Any, ...] = ("-", (0, (5, 2)), (0, (6, 2, 1.5, 2)), (0, (1.5, 1.5)), (0, (10, 3)))
+"""Line style of the first, second, ... run drawn on one figure (cycled)."""
+
+FIRST_LINEWIDTH = 2.2
+"""Width of the first run's (solid) line; the others are drawn narrower on top of it."""
+LINEWIDTH = 1.3
+
 REFERENCE_STYLE: dict[str, Any] = {"color": "black", "linestyle": "--", "linewidth": 1.2}
 """Line style of a reference (desired) signal drawn on its own (paths)."""
 
 TIME_LABEL = "time t [s]"
 
+TRANSIENT_WINDOW_S = 1.5
+"""Length of the zoomed transient panel beside a time-series panel, s (from the first sample)."""
+TRANSIENT_MIN_RATIO = 8.0
+"""The transient panel is drawn when the run is at least this many windows long."""
+
+MIN_RELATIVE_SPAN = 1e-3
+"""Smallest y range of a linear panel, relative to the largest magnitude drawn on it."""
+MIN_ABSOLUTE_SPAN = 1e-9
+"""Smallest y range of a linear panel, in the panel's unit (values that are all round-off near 0)."""
+
 
 def colour(index: int) -> str:
-    """Colour of the ``index``-th variant (cycled), the same in every figure of a set."""
+    """Colour of the ``index``-th entry of a table-valued figure (cycled)."""
     return _COLOURS[index % len(_COLOURS)]
 
 
+def method_of(run: Any) -> str:
+    """Return the controller a run used, with its observer: ``"ii"``, ``"ii + luenberger observer"``.
+
+    Read from the run's resolved configuration (``inner.controller``, ``observer.kind``); a run
+    without one (a hand-made :class:`~iicontrol.sim.result.Result`) is known by its name.
+    """
+    config = getattr(run, "config", None) or {}
+    controller = (config.get("inner") or {}).get("controller")
+    if not controller:
+        return str(getattr(run, "name", ""))
+    observer = (config.get("observer") or {}).get("kind", "none")
+    return str(controller) if observer in (None, "none") else f"{controller} + {observer} observer"
+
+
+def controller_colour(method: str) -> str:
+    """Colour of a controller (a key of :data:`CONTROLLER_COLOURS`, else a fixed pick from the palette).
+
+    The pick for an unlisted name depends on the name only, so it is the same in every figure.
+    """
+    known = CONTROLLER_COLOURS.get(method)
+    if known is not None:
+        return known
+    return _COLOURS[zlib.crc32(method.encode()) % len(_COLOURS)]
+
+
+def styles_for(runs: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """Line style of each run of a figure: its controller's colour, a line style by its position.
+
+    Args:
+        runs: Variant name -> run, in drawing order.
+
+    Returns:
+        Variant name -> ``{"color", "linestyle", "linewidth"}`` (keyword arguments of ``Axes.plot``).
+
+    """
+    return {
+        name: {
+            "color": controller_colour(method_of(run)),
+            "linestyle": LINESTYLES[i % len(LINESTYLES)],
+            "linewidth": FIRST_LINEWIDTH if i == 0 else LINEWIDTH,
+        }
+        for i, (name, run) in enumerate(runs.items())
+    }
+
+
 def colours_for(runs: Mapping[str, Any]) -> dict[str, str]:
-    """Map each variant name to its colour, by its position in ``runs``."""
-    return {name: colour(i) for i, name in enumerate(runs)}
+    """Map each variant name to its controller's colour."""
+    return {name: style["color"] for name, style in styles_for(runs).items()}
+
+
+def ensure_min_span(ax: Any, *, floor: float = MIN_ABSOLUTE_SPAN, relative: float = MIN_RELATIVE_SPAN) -> None:
+    """Widen the y range of a linear axis to at least ``max(relative * max|y|, floor)``, about its centre.
+
+    Keeps a constant estimate with round-off noise (1e-13) a flat line instead of a panel of noise.
+    """
+    if ax.get_yscale() != "linear":
+        return
+    lo, hi = ax.get_ylim()
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return
+    span = max(relative * max(abs(lo), abs(hi)), floor)
+    if hi - lo < span:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - 0.5 * span, mid + 0.5 * span)
+
+
+def transient_end(runs: Mapping[str, Any], window: float = TRANSIENT_WINDOW_S) -> float | None:
+    """End time of the zoomed transient panel, or None when the runs are too short to need one."""
+    starts, ends = [], []
+    for run in runs.values():
+        if has(run, "t"):
+            t = col(run, "t")
+            t = t[np.isfinite(t)]
+            if t.size:
+                starts.append(t[0])
+                ends.append(t[-1])
+    if not starts:
+        return None
+    t0, t1 = min(starts), max(ends)
+    return t0 + window if t1 - t0 >= TRANSIENT_MIN_RATIO * window else None
+
+
+def time_grid(fig: Any, nrows: int, *, transient: bool) -> tuple[list[Any], list[Any]]:
+    """Stacked time-series panels sharing the time axis, with an optional narrow transient column.
+
+    Returns:
+        ``(full, zoom)``: the full-length axes (top to bottom) and the transient axes beside them
+        (empty when ``transient`` is False).
+
+    """
+    if not transient:
+        return list(fig.subplots(nrows, 1, sharex=True, squeeze=False)[:, 0]), []
+    grid = fig.subplots(nrows, 2, sharex="col", squeeze=False, gridspec_kw={"width_ratios": (3.2, 1.0)})
+    return list(grid[:, 0]), list(grid[:, 1])
 
 
 @contextlib.contextmanager
@@ -202,10 +332,12 @@ def divergence_label(name: str, run: Any) -> str:
     return text
 
 
-def mark_divergence_time(axes: Sequence[Any], runs: Mapping[str, Any], colours: Mapping[str, str]) -> None:
+def mark_divergence_time(
+    axes: Sequence[Any], runs: Mapping[str, Any], colours: Mapping[str, str], *, label: bool = True
+) -> None:
     """Draw a dashed vertical line at each diverged run's divergence time on every axis.
 
-    Only the first axis carries the legend label, so the legend lists it once.
+    Only the first axis carries the legend label (none when ``label`` is False), so the legend lists it once.
     """
     for name, run in runs.items():
         at = divergence_time(run)
@@ -218,7 +350,7 @@ def mark_divergence_time(axes: Sequence[Any], runs: Mapping[str, Any], colours: 
                 linestyle=(0, (4, 3)),
                 linewidth=1.0,
                 alpha=0.8,
-                label=divergence_label(name, run) if i == 0 else None,
+                label=divergence_label(name, run) if label and i == 0 else None,
             )
 
 

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from ._common import colour, figure, save_figure
+from ._common import colour, controller_colour, figure, save_figure
 
 STABLE_COLOUR = "#4daf4a"
 UNSTABLE_COLOUR = "#e41a1c"
@@ -170,10 +170,10 @@ def stability_boundaries(table: Any, path_stem: Path, title: str) -> list[Path]:
         return []
     with figure(figsize=(8.0, 5.5)) as fig:
         ax = fig.add_subplot()
-        for i, controller in enumerate(dict.fromkeys(rows["controller"])):
+        for controller in dict.fromkeys(rows["controller"]):
             own = rows[rows["controller"] == controller]
             edge = boundary(own)
-            c = colour(i)
+            c = controller_colour(str(controller))
             if edge.notna().any():
                 ax.plot(edge.to_numpy(), edge.index.to_numpy(), marker="o", color=c, label=str(controller))
             never = edge[edge.isna()].index.to_numpy()
@@ -300,7 +300,7 @@ def k_sensitivity(table: Any, path_stem: Path, title: str) -> list[Path]:
 
     with figure(figsize=(7.5, 5.0)) as fig:
         ax = fig.add_subplot()
-        for i, variant in enumerate(dict.fromkeys(table["variant"])):
+        for variant in dict.fromkeys(table["variant"]):
             own = table[table["variant"] == variant]
             baseline = own[own["assumption"] == "baseline"]
             for assumption, style in (("consistent", "-"), ("mismatched", "--")):
@@ -313,7 +313,7 @@ def k_sensitivity(table: Any, path_stem: Path, title: str) -> list[Path]:
                         rows["pos_err_max_20_30"],
                         marker="o",
                         linestyle=style,
-                        color=colour(i),
+                        color=controller_colour(str(variant)),
                         label=f"{variant}, {assumption}",
                     )
         ax.set_xscale("log", base=2)

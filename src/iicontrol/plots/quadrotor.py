@@ -7,7 +7,10 @@ on one figure (legend by variant name), writes ``<path_stem>.png`` and
 the columns a figure needs are left out of it; when no run has them the figure
 is skipped and the function returns ``[]``.
 
-Units are SI; angles are stored in radians and plotted in degrees. A diverged
+Units are SI, written ``[unit]``; angles are stored in radians and plotted in degrees. Each
+variant is drawn in its controller's colour and its own line style
+(:func:`~iicontrol.plots._common.styles_for`). Time-series figures of long runs get a narrow
+second panel beside each panel with the first 1.5 s, where the transients are. A diverged
 run (``metrics["status"] == "diverged"``) gets a dashed vertical line at
 ``diverged_at`` on time plots and a cross at its last point on 3D and planar
 paths, labelled ``"<variant>: diverged (<reason>) at t = ... s"``.
@@ -25,10 +28,12 @@ import numpy as np
 from ._common import (
     REFERENCE_STYLE,
     TIME_LABEL,
-    colours_for,
+    TRANSIENT_WINDOW_S,
     decimate,
     diverged,
     divergence_label,
+    divergence_time,
+    ensure_min_span,
     figure,
     finish_time_axes,
     has,
@@ -37,6 +42,9 @@ from ._common import (
     paired,
     reference_run,
     save_figure,
+    styles_for,
+    time_grid,
+    transient_end,
 )
 
 Runs = Mapping[str, Any]
@@ -60,7 +68,11 @@ OBSERVER_ESTIMATES = frozenset({"vx_hat", "vy_hat", "vz_hat", "x_hat", "y_hat", 
 _AXIS_LABEL = {"x": "x [m]", "y": "y [m]", "z": "z [m]"}
 
 
-def _line(ax: Any, t: np.ndarray, v: np.ndarray, **style: Any) -> None:
+def _line(ax: Any, t: np.ndarray, v: np.ndarray, until: float | None = None, **style: Any) -> None:
+    """Draw ``v(t)`` thinned for drawing; only ``t <= until`` when ``until`` is given (transient panel)."""
+    if until is not None:
+        keep = t <= until
+        t, v = t[keep], v[keep]
     ax.plot(*decimate(t, v), **style)
 
 
@@ -93,7 +105,7 @@ def path_3d(runs: Runs, path_stem: Path, title: str) -> list[Path]:
     drawn = _with(runs, *POSITION)
     if not drawn:
         return []
-    colours = colours_for(runs)
+    styles = styles_for(runs)
     from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d projection)
 
     with figure(figsize=(7.5, 6.5)) as fig:
@@ -103,8 +115,8 @@ def path_3d(runs: Runs, path_stem: Path, title: str) -> list[Path]:
             ax.plot(*paired(ref, *POSITION_REF), label="reference", **REFERENCE_STYLE)
         for name, run in drawn.items():
             xyz = paired(run, *POSITION)
-            ax.plot(*xyz, color=colours[name], linewidth=1.4, label=name)
-            _mark_path_end(ax, name, run, colours[name], *xyz)
+            ax.plot(*xyz, label=name, **styles[name])
+            _mark_path_end(ax, name, run, styles[name]["color"], *xyz)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.set_zlabel("z [m]")
@@ -117,7 +129,7 @@ def _planar(runs: Runs, path_stem: Path, title: str, a: str, b: str, *, equal: b
     drawn = _with(runs, a, b)
     if not drawn:
         return []
-    colours = colours_for(runs)
+    styles = styles_for(runs)
     with figure(figsize=(7.0, 6.0)) as fig:
         ax = fig.add_subplot()
         ref = reference_run(runs, f"{a}_ref", f"{b}_ref")
@@ -125,8 +137,8 @@ def _planar(runs: Runs, path_stem: Path, title: str, a: str, b: str, *, equal: b
             ax.plot(*paired(ref, f"{a}_ref", f"{b}_ref"), label="reference", **REFERENCE_STYLE)
         for name, run in drawn.items():
             pa, pb = paired(run, a, b)
-            ax.plot(pa, pb, color=colours[name], linewidth=1.4, label=name)
-            _mark_path_end(ax, name, run, colours[name], pa, pb)
+            ax.plot(pa, pb, label=name, **styles[name])
+            _mark_path_end(ax, name, run, styles[name]["color"], pa, pb)
         ax.set_xlabel(_AXIS_LABEL[a])
         ax.set_ylabel(_AXIS_LABEL[b])
         if equal:
@@ -157,26 +169,47 @@ def _stacked(
     height: float = 2.3,
     extra: Any = None,
 ) -> list[Path]:
-    """Draw one time-series panel per ``(key, ylabel)`` with ``draw(ax, key, name, run, colour)``.
+    """Draw one time-series panel per ``(key, ylabel)`` with ``draw(ax, key, name, run, style, until)``.
 
-    Colours come from the position of each variant in ``runs``; the ``drawn`` runs are drawn.
+    Styles come from the position of each variant in ``runs``; the ``drawn`` runs are drawn.
+    When the runs are long (:func:`~iicontrol.plots._common.transient_end`), each panel gets a
+    narrow second panel beside it with the first :data:`~iicontrol.plots._common.TRANSIENT_WINDOW_S`
+    seconds (``until`` is that end time there, None in the full panel).
     """
-    colours = colours_for(runs)
-    with figure(len(panels), 1, figsize=(8.0, 1.2 + height * len(panels))) as fig:
-        axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
-        for ax, (key, ylabel) in zip(axes, panels, strict=True):
-            for name, run in drawn.items():
-                draw(ax, key, name, run, colours[name])
-            ax.set_ylabel(ylabel)
-            if extra is not None:
-                extra(ax, key)
-        mark_divergence_time(axes, drawn, colours)
-        finish_time_axes(axes, fig, title)
+    styles = styles_for(runs)
+    until = transient_end(drawn)
+    width = 10.5 if until is not None else 8.0
+    with figure(figsize=(width, 1.2 + height * len(panels))) as fig:
+        full, zoom = time_grid(fig, len(panels), transient=until is not None)
+        for row, (key, ylabel) in enumerate(panels):
+            for ax, limit in ((full[row], None), *(((zoom[row], until),) if zoom else ())):
+                for name, run in drawn.items():
+                    draw(ax, key, name, run, styles[name], limit)
+                if extra is not None:
+                    extra(ax, key)
+            full[row].set_ylabel(ylabel)
+        colours = {name: style["color"] for name, style in styles.items()}
+        mark_divergence_time(full, drawn, colours)
+        if zoom:
+            mark_divergence_time(zoom, {n: r for n, r in drawn.items() if (divergence_time(r) or np.inf) <= until},
+                                 colours, label=False)  # fmt: skip
+            t0 = until - TRANSIENT_WINDOW_S
+            from matplotlib.ticker import MaxNLocator
+
+            for ax in zoom:
+                ax.set_xlim(t0, until)
+                ax.xaxis.set_major_locator(MaxNLocator(3))
+                ax.yaxis.set_major_locator(MaxNLocator(4))
+            zoom[0].set_title(f"first {TRANSIENT_WINDOW_S:g} s")
+            zoom[-1].set_xlabel(TIME_LABEL)
+        for ax in full + zoom:
+            ensure_min_span(ax)
+        finish_time_axes(full, fig, title)
         return save_figure(fig, path_stem)
 
 
 def euler_angles(runs: Runs, path_stem: Path, title: str) -> list[Path]:
-    """Roll, pitch and yaw of each variant (solid) and its reference ``*_ref`` (dashed), in degrees.
+    """Roll, pitch and yaw of each variant and its attitude reference ``*_ref`` (dotted), in degrees.
 
     Three stacked panels (thesis Figs 5.4-5.5, 5.14-5.15, 6.6-6.7, 7.5, 7.10).
     Needs ``t`` and at least one of ``phi theta psi``.
@@ -185,16 +218,24 @@ def euler_angles(runs: Runs, path_stem: Path, title: str) -> list[Path]:
     if not panels:
         return []
 
-    def draw(ax: Any, key: str, name: str, run: Any, colour: str) -> None:
+    def draw(ax: Any, key: str, name: str, run: Any, style: dict[str, Any], until: float | None) -> None:
+        label = name if until is None else None
         if has(run, "t", key):
             t, v = paired(run, "t", key)
-            _line(ax, t, np.rad2deg(v), color=colour, linewidth=1.3, label=name)
+            _line(ax, t, np.rad2deg(v), until, label=label, **style)
         if has(run, "t", f"{key}_ref"):
             t, v = paired(run, "t", f"{key}_ref")
-            style = {"color": colour, "linestyle": "--", "linewidth": 1.0}
-            _line(ax, t, np.rad2deg(v), label=f"{name} (reference)", **style)
+            ref = {"color": style["color"], "linestyle": ":", "linewidth": 1.1, "alpha": 0.9}
+            _line(ax, t, np.rad2deg(v), until, label=f"{name}: reference" if label else None, **ref)
 
     return _stacked(runs, _with(runs, "t"), path_stem, title, panels, draw)
+
+
+def _plain_draw(ax: Any, key: str, name: str, run: Any, style: dict[str, Any], until: float | None) -> None:
+    """Draw column ``key`` of ``run`` (the ``draw`` of :func:`_stacked` for plain columns)."""
+    if has(run, "t", key):
+        t, v = paired(run, "t", key)
+        _line(ax, t, v, until, label=name if until is None else None, **style)
 
 
 def control_inputs(runs: Runs, path_stem: Path, title: str) -> list[Path]:
@@ -202,13 +243,7 @@ def control_inputs(runs: Runs, path_stem: Path, title: str) -> list[Path]:
     panels = [(key, label) for key, label in INPUTS if any(has(r, "t", key) for r in runs.values())]
     if not panels:
         return []
-
-    def draw(ax: Any, key: str, name: str, run: Any, colour: str) -> None:
-        if has(run, "t", key):
-            t, v = paired(run, "t", key)
-            _line(ax, t, v, color=colour, linewidth=1.0, label=name)
-
-    return _stacked(runs, _with(runs, "t"), path_stem, title, panels, draw)
+    return _stacked(runs, _with(runs, "t"), path_stem, title, panels, _plain_draw)
 
 
 def position_error(runs: Runs, path_stem: Path, title: str) -> list[Path]:
@@ -220,18 +255,17 @@ def position_error(runs: Runs, path_stem: Path, title: str) -> list[Path]:
     if not drawn:
         return []
 
-    def draw(ax: Any, key: str, name: str, run: Any, colour: str) -> None:
+    def draw(ax: Any, key: str, name: str, run: Any, style: dict[str, Any], until: float | None) -> None:
         values = position_error_values(run)
         if values is not None:
             t, err = values
-            _line(ax, t, np.where(err > 0, err, np.nan), color=colour, linewidth=1.2, label=name)
+            _line(ax, t, np.where(err > 0, err, np.nan), until, label=name if until is None else None, **style)
 
     def extra(ax: Any, key: str) -> None:
         ax.set_yscale("log")
 
-    return _stacked(
-        runs, drawn, path_stem, title, [("err", "position error norm [m]")], draw, height=3.8, extra=extra
-    )
+    panel = [("err", r"position error $\|\eta_{1d} - \eta_1\|$ [m]")]
+    return _stacked(runs, drawn, path_stem, title, panel, draw, height=3.8, extra=extra)
 
 
 def estimation_error(runs: Runs, path_stem: Path, title: str) -> list[Path]:
@@ -245,22 +279,35 @@ def estimation_error(runs: Runs, path_stem: Path, title: str) -> list[Path]:
     if not panels:
         return []
 
-    def draw(ax: Any, key: str, name: str, run: Any, colour: str) -> None:
+    def draw(ax: Any, key: str, name: str, run: Any, style: dict[str, Any], until: float | None) -> None:
         if has(run, "t", key, f"{key}_hat"):
             t, v, v_hat = paired(run, "t", key, f"{key}_hat")
-            _line(ax, t, v_hat - v, color=colour, linewidth=0.8, alpha=0.85, label=name)
+            _line(ax, t, v_hat - v, until, label=name if until is None else None, alpha=0.85, **style)
 
     return _stacked(runs, _with(runs, "t"), path_stem, title, panels, draw)
 
 
+ESTIMATE_FAMILIES: dict[str, tuple[str, str, str]] = {
+    "k_r": (r"$\hat k_{{r,{a}}}$", "N m s/rad", "drag coefficient estimate θ̂_kr + β (7.13)"),
+    "d": (r"$\hat d_{{{a}}}$", "rad/s²", "disturbance estimate θ̂_d + β (7.13)"),
+    "theta": (r"$\hat\theta_{{{a}}}$", "-", "L1 estimate θ̂ (7.24)"),
+    "sigma": (r"$\hat\sigma_{{{a}}}$", "rad/s²", "L1 estimate σ̂ (7.24)"),
+}
+"""Adaptive estimate ``<family>_<axis>_hat`` -> (symbol with ``{a}`` for the axis, unit, description)."""
+
+ESTIMATE_STATES = ("theta_kr_", "theta_d_")
+"""Prefixes of the I&I adaptive law's internal states θ̂ of (7.9), left out: its estimates are θ̂ + β."""
+
+
 def adaptive_estimate_columns(runs: Runs) -> list[str]:
-    """Names of the adaptive estimate columns (``*_hat`` other than observer estimates), sorted."""
+    """Names of the adaptive estimate columns (``*_hat`` other than observer estimates and law states), sorted."""
     found = {
         c
         for run in runs.values()
         for c in run.columns
-        if c.endswith("_hat") and c not in OBSERVER_ESTIMATES and has(run, "t", c)
-    }
+        if c.endswith("_hat") and c not in OBSERVER_ESTIMATES and not c.startswith(ESTIMATE_STATES)
+        and has(run, "t", c)
+    }  # fmt: skip
     return sorted(found)
 
 
@@ -281,70 +328,89 @@ def true_column_for(estimate: str, columns: Mapping[str, Any]) -> str | None:
     return None
 
 
-def _estimate_label(column: str) -> str:
-    return column.removesuffix("_hat").replace("_", " ")
+def estimate_label(column: str) -> str:
+    """Axis label of an adaptive estimate column: its symbol and unit, e.g. ``k̂_r,p [N m s/rad]``."""
+    match = re.fullmatch(r"(.+)_([pqr])_hat", column)
+    if match and match.group(1) in ESTIMATE_FAMILIES:
+        symbol, unit, _ = ESTIMATE_FAMILIES[match.group(1)]
+        return f"{symbol.format(a=match.group(2))} [{unit}]"
+    return column.removesuffix("_hat")
 
 
 def parameter_estimates(runs: Runs, path_stem: Path, title: str) -> list[Path]:
     """Every adaptive estimate ``*_hat`` over time with its true value ``*_true`` (thesis Figs 7.7, 7.12).
 
-    One panel per estimate column (a grid of up to three columns); each variant
-    that has the column is drawn solid in its colour, the matching true value
-    (see :func:`true_column_for`) dashed in the same colour.
+    One row per estimate (``k̂_r``, ``d̂``, ``θ̂``, ``σ̂``), one column per body axis p, q, r; each
+    variant that has the column is drawn in its style, the matching true value (see
+    :func:`true_column_for`) dotted, once when the variants share it. One legend below the grid.
     """
-    colours = colours_for(runs)
+    styles = styles_for(runs)
     runs = _with(runs, "t")
     estimates = adaptive_estimate_columns(runs)
     if not estimates:
         return []
     ncols = min(3, len(estimates))
     nrows = -(-len(estimates) // ncols)
-    with figure(figsize=(4.2 * ncols + 0.8, 1.0 + 2.4 * nrows)) as fig:
-        grid = fig.subplots(nrows, ncols, squeeze=False)
+    with figure(figsize=(4.2 * ncols + 0.8, 1.6 + 2.3 * nrows)) as fig:
+        grid = fig.subplots(nrows, ncols, squeeze=False, sharex=True)
         axes = list(grid.ravel())
         for ax in axes[len(estimates) :]:
             ax.set_visible(False)
         axes = axes[: len(estimates)]
+        handles: dict[str, Any] = {}
         for i, (ax, column) in enumerate(zip(axes, estimates, strict=True)):
+            truths: list[np.ndarray] = []
             for name, run in runs.items():
                 if not has(run, column):
                     continue
                 t, v = paired(run, "t", column)
-                _line(ax, t, v, color=colours[name], linewidth=1.1, label=f"{name}: estimate")
+                _line(ax, t, v, label=f"{name}: estimate", **styles[name])
                 true = true_column_for(column, run.columns)
-                if true is not None and has(run, "t", true):
-                    t, v = paired(run, "t", true)
-                    _line(ax, t, v, color=colours[name], linestyle="--", linewidth=1.0, label=f"{name}: true")
-            ax.set_title(_estimate_label(column))
-            ax.set_ylabel("value [SI]")
+                if true is None or not has(run, "t", true):
+                    continue
+                t, v = paired(run, "t", true)
+                if any(np.array_equal(v, seen, equal_nan=True) for seen in truths):
+                    continue  # the same true value as another variant's: drawn once
+                label = "true value" if not truths else f"{name}: true value"
+                style = {"color": "black"} if not truths else {"color": styles[name]["color"]}
+                _line(ax, t, v, linestyle=":", linewidth=1.1, label=label, **style)
+                truths.append(v)
+            ax.set_ylabel(estimate_label(column))
+            ensure_min_span(ax)
             if i + ncols >= len(estimates):
                 ax.set_xlabel(TIME_LABEL)
-        mark_divergence_time(axes, runs, colours)
-        for ax in axes:
-            ax.legend(loc="best")
+            for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+                handles.setdefault(label, handle)
+        mark_divergence_time(axes, runs, {name: style["color"] for name, style in styles.items()})
+        fig.legend(list(handles.values()), list(handles), loc="outside lower center", ncols=min(3, len(handles)))
         fig.suptitle(title)
         return save_figure(fig, path_stem)
 
 
 def rotor_forces(runs: Runs, path_stem: Path, title: str) -> list[Path]:
-    """Rotor forces ``f1..f4``, one panel per rotor, with the 0 N line below which the plant clips."""
+    """Commanded and applied rotor forces, one panel per rotor.
+
+    The columns ``f1..f4`` are the forces the inverse mixer (4.15) commands, before clipping;
+    they can be negative. The rotors apply ``max(f_i, 0)`` (docs/model.md, Rotor mixer): the
+    commanded force is drawn thin and faded, the applied one in the run's style, with the 0 N line.
+    """
     panels = [
-        (key, f"$f_{key[1:]}$ [N]") for key in ROTOR_FORCES if any(has(r, "t", key) for r in runs.values())
+        (key, f"rotor force $f_{key[1:]}$ [N]") for key in ROTOR_FORCES if any(has(r, "t", key) for r in runs.values())
     ]
     if not panels:
         return []
 
-    def draw(ax: Any, key: str, name: str, run: Any, colour: str) -> None:
-        if has(run, "t", key):
-            t, v = paired(run, "t", key)
-            _line(ax, t, v, color=colour, linewidth=1.0, label=name)
-
-    first = panels[0][0]
+    def draw(ax: Any, key: str, name: str, run: Any, style: dict[str, Any], until: float | None) -> None:
+        if not has(run, "t", key):
+            return
+        t, v = paired(run, "t", key)
+        first = until is None and key == panels[0][0]
+        commanded = {**style, "linewidth": 0.9, "alpha": 0.55}
+        _line(ax, t, v, until, label=f"{name}: commanded (before clipping)" if first else None, **commanded)
+        _line(ax, t, np.maximum(v, 0.0), until, label=f"{name}: applied" if first else None, **style)
 
     def extra(ax: Any, key: str) -> None:
-        ax.axhline(
-            0.0, color="black", linestyle=":", linewidth=1.2, label="clip (0 N)" if key == first else None
-        )
+        ax.axhline(0.0, color="black", linestyle=":", linewidth=1.0)
 
     return _stacked(runs, _with(runs, "t"), path_stem, title, panels, draw, height=1.9, extra=extra)
 
@@ -361,6 +427,7 @@ def position_error_values(run: Any) -> tuple[np.ndarray, np.ndarray] | None:
 __all__ = [
     "adaptive_estimate_columns",
     "control_inputs",
+    "estimate_label",
     "estimation_error",
     "euler_angles",
     "parameter_estimates",

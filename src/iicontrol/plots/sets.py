@@ -3,7 +3,8 @@
 Each set function draws all variants of a scenario on shared figures (legend by
 variant name), writes each figure as PNG and SVG under a fixed file stem in
 ``figures_dir`` (created if missing), and returns the paths written. A figure
-whose columns no run has is skipped. Figure titles are ``"<title>: <figure>"``.
+whose columns no run has is skipped. Figure titles are ``"<title>: <figure>"`` followed by
+the thesis figures they reproduce (:mod:`iicontrol.plots.captions`).
 
 ============================  ===============================================================
 set                           file stems
@@ -29,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from . import quadrotor as q
+from .captions import caption
 
 FigureFunction = Callable[[Mapping[str, Any], Path, str], list[Path]]
 
@@ -82,7 +84,8 @@ def draw_figures(
     Args:
         runs: Variant name -> run (``.columns``, ``.metrics``).
         figures_dir: Output directory, created if missing.
-        title: Common title; each figure's title is ``"<title>: <figure>"``.
+        title: Common title; each figure's title is ``"<title>: <figure>"``, followed by the thesis
+            figure it reproduces (:func:`~iicontrol.plots.captions.caption`).
         stems: Figure stems to draw.
 
     Returns:
@@ -98,10 +101,20 @@ def draw_figures(
     figures_dir = Path(figures_dir)
     figures_dir.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
+    scenario = scenario_of(runs)
     for stem in stems:
         heading = f"{title}: {FIGURE_TITLES[stem]}" if title else FIGURE_TITLES[stem]
-        written += FIGURES[stem](runs, figures_dir / stem, heading)
+        written += FIGURES[stem](runs, figures_dir / stem, caption(scenario, stem, heading, list(runs)))
     return written
+
+
+def scenario_of(runs: Mapping[str, Any]) -> str | None:
+    """Scenario name of the runs (``scenario.name`` of the first configuration that has one), or None."""
+    for run in runs.values():
+        name = ((getattr(run, "config", None) or {}).get("scenario") or {}).get("name")
+        if name:
+            return str(name)
+    return None
 
 
 def chapter5_comparison(runs: Mapping[str, Any], figures_dir: str | Path, title: str) -> list[Path]:

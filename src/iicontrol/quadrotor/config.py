@@ -1,7 +1,10 @@
 """Scenario configuration: pydantic models of the quadrotor scenario TOML (docs/model.md, Scenario files).
 
-Every section forbids unknown keys; every error names the dotted field and the
-allowed range. Vectors of three gains accept a scalar (the same on every axis).
+Every section forbids unknown keys (a near miss gets a "did you mean"); every error names the
+dotted field and the allowed range, also when a field of a validated configuration is assigned
+(``cfg.plant.m = -1`` raises :class:`~iicontrol.errors.ConfigError`). Numbers and booleans do not
+stand in for each other (:mod:`iicontrol.validation`). Vectors of three gains accept a scalar
+(the same on every axis).
 Dotted paths (``inner.mu``, ``uncertainty.k_r.amplitude``) address every key
 for ``--set`` and ``--grid`` (:func:`iicontrol.overrides.apply_overrides`).
 """
@@ -9,23 +12,27 @@ for ``--set`` and ``--grid`` (:func:`iicontrol.overrides.apply_overrides`).
 from __future__ import annotations
 
 import math
+import numbers
 from functools import partial
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
+from pydantic import ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
 from pydantic.functional_validators import AfterValidator, BeforeValidator
 
-from ..errors import ConfigError
-from ..overrides import format_validation_error
 from ..sim.blocks import Param
+from ..validation import ConfigTable, Flag, Integer, Real, config_error, name_tables
 from .controllers.registry import controller_names, gain_records
 from .params import PLANT_PARAM_NAMES, QuadrotorParams
 
 
+def _is_number(value: Any) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)  # numpy scalars too
+
+
 def _vec3(value: Any) -> list[float]:
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
+    if _is_number(value):
         return [float(value)] * 3
-    if isinstance(value, (list, tuple)) and len(value) == 3:
+    if isinstance(value, (list, tuple)) and len(value) == 3 and all(_is_number(v) for v in value):
         return [float(v) for v in value]
     raise ValueError("must be a number or a list of 3 numbers")
 
@@ -45,8 +52,8 @@ def _nonnegative3(v: list[float], name: str) -> list[float]:
     return v
 
 
-class Section(BaseModel):
-    """Base of every section: unknown keys are errors, values are validated on assignment."""
+class Section(ConfigTable):
+    """Base of every section: unknown keys are errors, values are validated on assignment (ConfigError)."""
 
     model_config = ConfigDict(extra="forbid", validate_assignment=True, populate_by_name=True)
 
@@ -69,19 +76,19 @@ class ScenarioMeta(Section):
     plant: Literal["quadrotor", "drilling"] = "quadrotor"
     runner: str = "variants"
     figures: str = "chapter5_comparison"
-    chapter: int = Field(5, ge=4, le=8)
+    chapter: Integer = Field(5, ge=4, le=8)
 
 
 class SimSection(Section):
     """``[sim]``: integration (docs/model.md, Integrators; Sampled and continuous control)."""
 
-    duration: float = Field(30.0, gt=0, le=1e5, description="simulated time, s")
-    dt: float = Field(1e-3, gt=0, le=0.1, description="fixed step, s")
+    duration: Real = Field(30.0, gt=0, le=1e5, description="simulated time, s")
+    dt: Real = Field(1e-3, gt=0, le=0.1, description="fixed step, s")
     integrator: Literal["rk4", "heun", "euler"] = "rk4"
     control: Literal["continuous", "sampled"] = "continuous"
-    seed: int = Field(0, ge=0, lt=2**63)
-    save_every: int = Field(1, ge=1)
-    keep_timeseries: bool | None = Field(
+    seed: Integer = Field(0, ge=0, lt=2**63)
+    save_every: Integer = Field(1, ge=1)
+    keep_timeseries: Flag | None = Field(
         None, description="keep time series (default: only for batches of at most 100)"
     )
 
@@ -99,17 +106,17 @@ class SimSection(Section):
 class PlantSection(Section):
     """``[plant]``: Table 4.1 + k, c_d (SI units), Ω sign convention and attitude model."""
 
-    m: float = Field(0.52, gt=0)
-    g: float = Field(9.8, gt=0)
-    k_t: float = Field(0.95, ge=0)
-    k_r: float = Field(0.105, ge=0)
-    I_x: float = Field(0.0069, gt=0)
-    I_y: float = Field(0.0069, gt=0)
-    I_z: float = Field(0.0129, gt=0)
-    l: float = Field(0.205, gt=0)
-    I_R: float = Field(3.36e-5, ge=0)
-    k: float = Field(3.13e-5, gt=0)
-    c_d: float = Field(7.5e-7, gt=0)
+    m: Real = Field(0.52, gt=0)
+    g: Real = Field(9.8, gt=0)
+    k_t: Real = Field(0.95, ge=0)
+    k_r: Real = Field(0.105, ge=0)
+    I_x: Real = Field(0.0069, gt=0)
+    I_y: Real = Field(0.0069, gt=0)
+    I_z: Real = Field(0.0129, gt=0)
+    l: Real = Field(0.205, gt=0)
+    I_R: Real = Field(3.36e-5, ge=0)
+    k: Real = Field(3.13e-5, gt=0)
+    c_d: Real = Field(7.5e-7, gt=0)
     omega_sign: Literal["thesis", "physical"] = "thesis"
     attitude: Literal["euler", "quaternion"] = "euler"
 
@@ -122,10 +129,10 @@ class ReferenceSection(Section):
     """``[reference]``: helix (default) or set-point (docs/model.md, Reference trajectories)."""
 
     kind: Literal["helix", "setpoint"] = "helix"
-    radius: float = Field(1.0, ge=0)
-    omega: float = 0.5
-    climb_rate: float = 0.1
-    yaw: float = 0.0
+    radius: Real = Field(1.0, ge=0)
+    omega: Real = 0.5
+    climb_rate: Real = 0.1
+    yaw: Real = 0.0
     center: Vec3 = [0.0, 0.0, 0.0]
     position: Vec3 = [1.0, 0.0, 0.0]
 
@@ -171,7 +178,7 @@ def _gain_field(p: Param) -> tuple[Any, Any]:
         validators = [BeforeValidator(_vec3)] + ([AfterValidator(partial(check, name=p.name))] if check else [])
         return Annotated[list[float], *validators], Field(list(p.default), description=info)
     bounds = {"positive": {"gt": 0}, "nonnegative": {"ge": 0}}.get(p.bound, {})
-    return float, Field(p.default, description=info, **bounds)
+    return Real, Field(p.default, description=info, **bounds)
 
 
 class _InnerBase(Section):
@@ -181,18 +188,18 @@ class _InnerBase(Section):
     attitude_reference: Literal["differentiator", "analytic"] = "differentiator"
     Lambda: Vec3 = [15.0] * 3
     # Ω fixed-point iteration (docs/model.md, Net rotor speed inside the controllers)
-    omega_iterations: int = Field(5, ge=1, le=100)
-    omega_tolerance: float = Field(1e-9, gt=0)
+    omega_iterations: Integer = Field(5, ge=1, le=100)
+    omega_tolerance: Real = Field(1e-9, gt=0)
     # analytic attitude reference η2d(t) = offset + amplitude sin(frequency t + phase)
     att_offset: Vec3 = [0.0] * 3
     att_amplitude: Vec3 = [0.0] * 3
     att_frequency: Vec3 = [0.0] * 3
     att_phase: Vec3 = [0.0] * 3
-    att_thrust: float = Field(
+    att_thrust: Real = Field(
         0.0, ge=0, description="thrust held with the analytic reference, N (0: outer loop)"
     )
     # parameters the controllers assume, where they differ from the plant's
-    nominal: dict[str, float] = {}
+    nominal: dict[str, Real] = {}
 
     @field_validator("Lambda")
     @classmethod
@@ -224,8 +231,8 @@ class ObserverSection(Section):
 
     kind: Literal["none", "ii", "luenberger"] = "none"
     lambda_: Vec3 = Field([5.0] * 3, alias="lambda")
-    poles: list[float] = [8.0, 12.0]
-    k_t: float | None = Field(None, ge=0, description="observer's k_t (default: the controllers' nominal)")
+    poles: list[Real] = [8.0, 12.0]
+    k_t: Real | None = Field(None, ge=0, description="observer's k_t (default: the controllers' nominal)")
 
     @field_validator("lambda_")
     @classmethod
@@ -243,22 +250,22 @@ class ObserverSection(Section):
 class SensorSection(Section):
     """``[sensor]``: measurement noise (docs/model.md, Position sensor); samples held between sensor ticks."""
 
-    position_sigma: float = Field(0.0, ge=0, description="m per sample")
-    attitude_sigma: float = Field(0.0, ge=0, description="rad per sample")
-    body_rate_sigma: float = Field(0.0, ge=0, description="rad/s per sample")
-    rate: float = Field(1000.0, gt=0, le=1e7, description="sensor sample rate, Hz")
+    position_sigma: Real = Field(0.0, ge=0, description="m per sample")
+    attitude_sigma: Real = Field(0.0, ge=0, description="rad per sample")
+    body_rate_sigma: Real = Field(0.0, ge=0, description="rad/s per sample")
+    rate: Real = Field(1000.0, gt=0, le=1e7, description="sensor sample rate, Hz")
 
 
 class UncertaintyEntry(Section):
     """``[uncertainty.<plant parameter>]``: time variation of a true plant parameter."""
 
     kind: Literal["none", "sine", "gauss", "offset"] = "sine"
-    amplitude: float = 0.0
-    frequency: float = 0.0
-    phase: float = 0.0
-    relative: bool = True
-    interval: float = Field(1.0, gt=0, description="gauss: resampling interval, s")
-    tau: float = Field(0.2, ge=0, description="gauss: low-pass time constant, s")
+    amplitude: Real = 0.0
+    frequency: Real = 0.0
+    phase: Real = 0.0
+    relative: Flag = True
+    interval: Real = Field(1.0, gt=0, description="gauss: resampling interval, s")
+    tau: Real = Field(0.2, ge=0, description="gauss: low-pass time constant, s")
 
 
 class DisturbanceSection(Section):
@@ -266,7 +273,7 @@ class DisturbanceSection(Section):
 
     kind: Literal["none", "uniform", "constant"] = "none"
     bound: Vec3 = [0.5, 0.5, 0.5]
-    hold: float = Field(0.01, gt=0)
+    hold: Real = Field(0.01, gt=0)
     offset: Vec3 = [0.0, 0.0, 0.0]
 
     @field_validator("bound")
@@ -280,9 +287,9 @@ class DisturbanceSection(Section):
 class LimitsSection(Section):
     """``[limits]``: divergence rules of docs/model.md, Exit status."""
 
-    theta_deg: float = Field(89.0, gt=0, le=90)
-    position_error: float = Field(100.0, gt=0)
-    rotor_force: float = Field(100.0, gt=0)
+    theta_deg: Real = Field(89.0, gt=0, le=90)
+    position_error: Real = Field(100.0, gt=0)
+    rotor_force: Real = Field(100.0, gt=0)
 
 
 class QuadrotorConfig(Section):
@@ -320,4 +327,7 @@ def validate_quadrotor(data: dict[str, Any]) -> QuadrotorConfig:
     try:
         return QuadrotorConfig.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(format_validation_error(exc)) from None
+        raise config_error(exc, model=QuadrotorConfig) from None
+
+
+name_tables(QuadrotorConfig)

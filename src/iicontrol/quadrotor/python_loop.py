@@ -95,8 +95,9 @@ from .kernel import accumulate_metrics, divergence_code, initialise, renormalise
 from .layout import LOG_SIZE, METRIC_SIZE, POS, RATE, STATE_SIZE, M, O, P, S
 from .model import LP as PLANT_P
 from .model import AttitudeModel
+from .quantities import column_quantities
 from .references import ReferenceKind, Trajectory, tabulate_trajectory
-from .simulate import build_element, columns_from_rows, metrics_from_row
+from .simulate import METRICS, build_element, columns_from_rows, metrics_from_row
 
 __all__ = ["AttitudeController", "AttitudeReference", "Measurement", "simulate_python"]
 
@@ -174,7 +175,7 @@ class _Loop:
     """The engine's closed loop with the user's controller as its inner-loop stage."""
 
     def __init__(self, cfg: QuadrotorConfig, controller: AttitudeController, table: np.ndarray | None):
-        self.x0, prm, opt = build_element(cfg)
+        self.x0, prm, opt = build_element(cfg, table)
         if table is not None:
             opt[O.reference] = ReferenceKind.TABLE
         # the engine's own inner loop is unused: the ideal row (no gains, no states) leaves its block at zero
@@ -267,7 +268,8 @@ def simulate_python(
             ``inner.omega_iterations``/``omega_tolerance`` set the Ω fixed point.
         controller: An :class:`AttitudeController`.
         trajectory: Optional user :class:`~iicontrol.quadrotor.references.Trajectory` instead of
-            ``[reference]``.
+            ``[reference]``; it sets the initial position as in the compiled engine
+            (:func:`~iicontrol.quadrotor.simulate.initial_position`).
         name: Result name (default ``cfg.scenario.name``).
 
     Returns:
@@ -341,4 +343,5 @@ def simulate_python(
     return Result(
         name=name or cfg.scenario.name, config=cfg.to_dict(), columns=columns, metrics=metrics_from_row(met, cfg),
         extras={"python_controller": f"{type(controller).__module__}.{type(controller).__name__}"},
+        quantities=column_quantities("ideal") | {q.name: q for q in METRICS},  # the user's states have none
     )

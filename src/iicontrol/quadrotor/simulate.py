@@ -47,6 +47,7 @@ from .model import PLANT, AttitudeModel, quaternion_from_euler
 from .observers import OBSERVER, ObserverKind, luenberger_gains
 from .params import NOMINAL, PLANT_PARAM_NAMES
 from .position import OUTER
+from .quantities import column_quantities
 from .references import ATTITUDE_REFERENCE, REFERENCE, AttitudeReferenceKind, ReferenceKind
 from .sensor import SENSOR
 from .uncertainty import DISTURBANCE, UNCERTAINTY, DisturbanceKind, UncertaintyKind
@@ -71,10 +72,45 @@ def _choice(kinds, name: str) -> int:
     return int(kinds[name.upper().replace("-", "_")])
 
 
-def build_element(cfg: QuadrotorConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def reference_start(cfg: QuadrotorConfig) -> list[float]:
+    """Return where the configuration's own ``[reference]`` is at t = 0, m: ``c + (R, 0, 0)`` or set-point ``p``."""
+    ref = cfg.reference
+    if ref.kind == "setpoint":
+        return [float(v) for v in ref.position]
+    return [ref.center[0] + ref.radius, float(ref.center[1]), float(ref.center[2])]
+
+
+def initial_position(cfg: QuadrotorConfig, table: np.ndarray | None = None) -> list[float]:
+    """Return the plant's initial position η1(0), m.
+
+    Without a user trajectory it is ``[initial] position``. With one (``table``, the rows of
+    :func:`~iicontrol.quadrotor.references.tabulate_trajectory`), the vehicle starts at the
+    trajectory's position at t = 0, unless the configuration sets an initial position off its
+    own reference (an ``[initial] position`` other than :func:`reference_start`, such as
+    ch5-offset's 0.5 m offset), which is kept as given.
+
+    Args:
+        cfg: Validated configuration.
+        table: Tabulated user trajectory, shape (rows, 10), row 0 at t = 0; None for the built-in reference.
+
+    """
+    ini = cfg.initial
+    if table is None:
+        return [float(v) for v in ini.position]
+    own = "position" in ini.model_fields_set and [float(v) for v in ini.position] != reference_start(cfg)
+    return [float(v) for v in (ini.position if own else table[0, 0:3])]
+
+
+def build_element(cfg: QuadrotorConfig, table: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Return ``(x0, prm, opt)`` for one configuration (layout of :mod:`iicontrol.quadrotor.layout`).
 
     Each block's parameter record is filled from the configuration field of the same name.
+
+    Args:
+        cfg: Validated configuration.
+        table: Tabulated user trajectory the element follows, if any: it sets the initial
+            position (:func:`initial_position`); the caller selects the table reference.
+
     """
     prm = np.zeros(PARAM_SIZE)
     opt = np.zeros(OPT_SIZE, dtype=np.int64)
@@ -126,7 +162,7 @@ def build_element(cfg: QuadrotorConfig) -> tuple[np.ndarray, np.ndarray, np.ndar
     opt[O.seed] = cfg.sim.seed
     x0 = np.zeros(STATE_SIZE)
     ini = cfg.initial
-    x0[POS : POS + 3] = ini.position
+    x0[POS : POS + 3] = initial_position(cfg, table)
     x0[VEL : VEL + 3] = ini.velocity
     if cfg.plant.attitude == "quaternion":
         x0[ATT : ATT + 4] = quaternion_from_euler(*ini.attitude)
@@ -183,7 +219,7 @@ def run_kernel(
         for name in _SHARED:
             if getattr(cfg.sim, name) != getattr(first, name):
                 raise ConfigError(f"sim.{name}: must be the same for every element of a batch")
-    built = [build_element(c) for c in configs]
+    built = [build_element(c, table) for c in configs]
     X0 = np.stack([b[0] for b in built])
     PRM = np.stack([b[1] for b in built])
     OPT = np.stack([b[2] for b in built])
@@ -328,7 +364,10 @@ def simulate(
         rows = int(out.metrics[b, M.rows])
         cols = columns_from_rows(out.timeseries[b, :rows], cfg) if out.timeseries.shape[1] else {}
         metrics = metrics_from_row(out.metrics[b], cfg)
-        results.append(Result(name=names[b], config=cfg.to_dict(), columns=cols, metrics=metrics))
+        quantities = column_quantities(cfg.inner.controller) | {q.name: q for q in METRICS}
+        results.append(
+            Result(name=names[b], config=cfg.to_dict(), columns=cols, metrics=metrics, quantities=quantities)
+        )
     return results
 
 

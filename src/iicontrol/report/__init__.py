@@ -1,8 +1,10 @@
 """The reproduction report: one self-contained HTML file.
 
 - :func:`build_report` (:mod:`.builder`): ``out/report.html`` from an output tree;
-- :mod:`.claims`: each thesis claim beside our measurement (confirmed / refuted /
-  depends on tuning);
+- :mod:`.claims`: each thesis claim beside our measurement at each tuning (confirmed, refuted,
+  no difference, depends on tuning);
+- :mod:`.quantities`: the unit, description and thesis reference of every column and metric
+  (docs/quantities.md);
 - :mod:`.summary`: ``out/summary.csv`` and ``out/summary.md``;
 - :mod:`.collect`: reading the run directories (docs/model.md, Run directories);
 - :mod:`.sensitivity`, :mod:`.trajectory`, :mod:`.markdown`, :mod:`.provenance`, :mod:`.html`.

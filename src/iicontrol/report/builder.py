@@ -11,9 +11,11 @@ Sections (``id`` in brackets, in order):
    embedded), and for quadrotor scenarios an interactive 3D view (plotly, inline,
    when installed and the browser has WebGL);
 4. sensitivity (``sensitivity``): the assumed constants ``k`` and ``C_f`` reading;
-5. errata (``errata``): ``docs/errata.md`` rendered, its links to the other documents of
+5. quantities (``quantities``): unit, description and thesis reference of every metric the
+   runs report (:mod:`iicontrol.report.quantities`; all columns in docs/quantities.md);
+6. errata (``errata``): ``docs/errata.md`` rendered, its links to the other documents of
    ``docs/`` written out as references, or a built-in summary of it;
-6. provenance (``provenance``): package version, git commit, machine, library
+7. provenance (``provenance``): package version, git commit, machine, library
    versions, and the seed, step and integrator of every run.
 
 Chapters with no scenario output still get their section, saying so.
@@ -29,10 +31,12 @@ from typing import Any
 from ..errors import ConfigError
 from ..io import atomic_file
 from . import html as h
+from .claim_types import tuning_phrase
 from .claims import ClaimResult, TuningResult, evaluate_claims, fmt_number
 from .collect import ScenarioOutput, collect_outputs, read_json, read_table
 from .markdown import cite_relative_links, markdown_to_html
 from .provenance import collect_provenance
+from .quantities import labelled, lookup, unit_of, with_unit
 from .sensitivity import SensitivityTable, cf_sensitivity, k_sensitivity
 from .summary import MD_METRICS, read_summary_csv, summary_rows
 
@@ -110,14 +114,16 @@ def _overview(out: Path, outputs: Sequence[ScenarioOutput]) -> str:
     counts = " ".join(h.badge(f"{n} {s}", f"s-{h.slug(s)}") for s, n in sorted(statuses.items()))
     present = {k for row in rows for k, v in row.items() if v not in (None, "")}
     metrics = [m for m in MD_METRICS if m in present]
-    header = ["scenario", "variant", "status", *metrics, "wall_s"]
+    header = ["scenario", "variant", "status", *[labelled(m, None) for m in metrics], "wall_s [s]"]
+    plants = {o.name: o.plant for o in outputs}
     body = []
     for row in rows:
         scn = str(row.get("scenario", ""))
         status = str(row.get("status") or "ok")
         label = status
         if status == "diverged" and row.get("diverged_at") not in (None, ""):
-            label += f" at {_num(row.get('diverged_at'))}"
+            at_unit = unit_of("diverged_at", plants.get(scn, "quadrotor"))
+            label += f" at {with_unit(_num(row.get('diverged_at')), at_unit)}"
         cells = [f'<a href="#scn-{h.esc(h.slug(scn))}">{h.esc(scn)}</a>', h.esc(row.get("variant", "")),
                  h.badge(label, f"s-{h.slug(status)}")]  # fmt: skip
         cells += [h.esc(_num(row.get(m))) for m in metrics]
@@ -151,13 +157,33 @@ def _num(value: Any) -> str:
     return fmt_number(value)
 
 
-def _tuning_cell(tuning: TuningResult, *, label: bool = False) -> str:
+def _tuning_cell(tuning: TuningResult) -> str:
     links = ", ".join(
         f'<a href="#scn-{h.esc(h.slug(s.run.split("/")[0]))}">{h.esc(s.run)}</a>' for s in tuning.sides
     )
     extra = f'<br><span class="muted">runs: {links}</span>' if links else ""
-    head = f"<em>{h.esc(tuning.label)}</em>: " if label else ""
-    return head + h.esc(tuning.text) + extra
+    state = h.badge(tuning.state, f"t-{h.slug(tuning.state)}")
+    text = f": {h.esc(tuning.text)}" if tuning.text not in ("", tuning.state) else ""
+    return (
+        f'<div class="tuning" data-tuning="{h.esc(tuning.label)}" data-state="{h.esc(tuning.state)}">'
+        f"<em>{h.esc(tuning_phrase(tuning.label))}</em> {state}{text}{extra}</div>"
+    )
+
+
+CLAIMS_LEGEND = (
+    "Each claim is measured at each of its tunings: the thesis's own gains, the <em>matched</em> tuning "
+    "(the compared controllers given the same error dynamics) and <em>each controller's own tuning</em>. "
+    "A tuning <em>holds</em>, <em>fails</em> (ordering reversed, bound exceeded, or the claimed stability "
+    "outcome not met), is a <em>tie</em> (the two values within 1 %), is <em>not comparable</em> (the runs "
+    "lack the metric) or is <em>not run</em>. The verdict reads only the tunings that were measured, so a "
+    "tuning not yet run never changes it: <em>confirmed</em>: holds at every measured tuning; "
+    "<em>refuted</em>: fails at every one (a measured failure at the only tuning run is a refutation); "
+    "<em>no difference</em>: a tie at every one; <em>depends on tuning</em>: otherwise, and the line under the "
+    "verdict says which tuning gave what; <em>not run</em> / <em>not comparable</em>: nothing measured. "
+    "A run that ends <code>ok</code> beats one that diverged, whatever the metric; of two diverged runs the "
+    "later divergence is better. Values carry their units (docs/quantities.md)."
+)
+"""The claims section's legend: the verdict rules of :mod:`iicontrol.report.claims`."""
 
 
 def _claims(claims: Sequence[ClaimResult]) -> str:
@@ -170,37 +196,21 @@ def _claims(claims: Sequence[ClaimResult]) -> str:
         desc += "</span>"
         if c.note:
             desc += f'<br><span class="muted">{h.esc(c.note)}</span>'
-        first = _tuning_cell(c.tunings[0], label=c.tunings[0].label != "thesis") if c.tunings else "—"
-        rest = c.tunings[1:]
-        others = "<br>".join(_tuning_cell(t, label=t.label != "matched" or len(rest) > 1) for t in rest)
-        rows.append(
-            [
-                desc,
-                f"<code>{h.esc(c.metric)}</code>",
-                first,
-                others or '<span class="muted">—</span>',
-                h.badge(c.verdict, f"v-{h.slug(c.verdict)}"),
-            ]
-        )
+        metric = f"<code>{h.esc(c.metric)}</code>" + (f" [{h.esc(c.unit)}]" if c.unit else "")
+        measured = "".join(_tuning_cell(t) for t in c.tunings) or '<span class="muted">—</span>'
+        verdict = h.badge(c.verdict, f"v-{h.slug(c.verdict)}")
+        if c.detail:
+            verdict += f'<br><span class="muted detail">{h.esc(c.detail)}</span>'
+        rows.append([desc, metric, measured, verdict])
     tally: dict[str, int] = {}
     for c in claims:
         tally[c.verdict] = tally.get(c.verdict, 0) + 1
     counts = " ".join(h.badge(f"{n} {v}", f"v-{h.slug(v)}") for v, n in tally.items())
-    legend = (
-        '<p class="note"><em>confirmed</em>: the claimed ordering holds at the thesis\'s tuning and '
-        "at the matched "
-        "tuning; <em>refuted</em>: reversed at both; <em>depends on tuning</em>: otherwise; "
-        "<em>partial</em>: only "
-        "the thesis's tuning was run; <em>no difference</em>: equal within 1 % at every tuning; "
-        "<em>not run</em>: the scenario has not been run. A run that ends "
-        "<code>ok</code> beats one that diverged, whatever the metric.</p>"
-    )
+    legend = f'<p class="note legend" id="claims-legend">{CLAIMS_LEGEND}</p>'
     return (
         '<section class="part" id="claims"><h2>Thesis claims beside our '
         f"measurements</h2><p>{counts}</p>{legend}"
-        + h.table(
-            ["claim", "metric", "thesis tuning", "matched tuning", "verdict"], rows, raw=True, cls="claims"
-        )
+        + h.table(["claim", "metric [unit]", "measured at each tuning", "verdict"], rows, raw=True, cls="claims")
         + "</section>"
     )
 
@@ -213,10 +223,11 @@ def _metrics_table(out: ScenarioOutput) -> str:
                 keys.append(k)
     if not keys:
         return ""
-    rows = [[k, *[fmt_number(out.metrics[v].get(k)) if not isinstance(out.metrics[v].get(k), dict)
-                  else ", ".join(f"{a}={fmt_number(b)}" for a, b in out.metrics[v][k].items())
-                  for v in out.variants]] for k in keys]  # fmt: skip
-    return h.table(["metric", *out.variants], rows, cls="metrics")
+    rows = [[k, (q.unit if (q := lookup(k, out.plant)) else "?"),
+             *[fmt_number(out.metrics[v].get(k)) if not isinstance(out.metrics[v].get(k), dict)
+               else ", ".join(f"{a}={fmt_number(b)}" for a, b in out.metrics[v][k].items())
+               for v in out.variants]] for k in keys]  # fmt: skip
+    return h.table(["metric", "unit", *out.variants], rows, cls="metrics")
 
 
 def _summary_extras(out: ScenarioOutput) -> str:
@@ -259,7 +270,8 @@ def _table_block(out: ScenarioOutput) -> str:
         for rec in shown.itertuples(index=False)
     ]
     note = f" (first {TABLE_ROWS} of {len(frame)} rows)" if len(frame) > TABLE_ROWS else ""
-    return f"<h4>Table{h.esc(note)}</h4>" + h.table([str(c) for c in frame.columns], rows)
+    header = [labelled(str(c), out.plant) for c in frame.columns]
+    return f"<h4>Table{h.esc(note)}</h4>" + h.table(header, rows)
 
 
 def _caption(out: ScenarioOutput, stem: str) -> str:
@@ -347,6 +359,22 @@ def _sensitivity(outputs: Sequence[ScenarioOutput]) -> str:
         "K_anis = 1.7656; docs/model.md, Readings of the flex coefficient).</p>"
         f'<h3 id="sensitivity-k">Thrust coefficient k</h3>{k}<h3 id="sensitivity-cf">C_f '
         f"reading</h3>{cf}</section>"
+    )
+
+
+def _quantities(outputs: Sequence[ScenarioOutput]) -> str:
+    rows: dict[tuple[str, str], list[str]] = {}
+    for o in outputs:
+        for key in (k for metrics in o.metrics.values() for k in metrics):
+            q = lookup(key, o.plant)
+            if q is not None and (o.plant, key) not in rows:
+                rows[(o.plant, key)] = [o.plant, key, q.unit, q.description, q.thesis_ref or "—"]
+    table = h.table(["plant", "metric", "unit", "description", "thesis"], list(rows.values()), cls="quantities")
+    return (
+        '<section class="part" id="quantities"><h2>Quantities</h2><p class="note">Every metric of the runs above '
+        "with its unit (SI; <code>-</code>: dimensionless, a count or a flag) and the thesis equation or figure "
+        "it reproduces. The time-series columns are listed in docs/quantities.md; each run directory carries "
+        f"them with its data.</p>{table if rows else ''}</section>"
     )
 
 
@@ -451,7 +479,8 @@ def build_report(
     others = [o for o in outputs if o.chapter not in CHAPTERS]
     if others:
         nav.append(("chapter-other", "Other"))
-    nav += [("sensitivity", "Sensitivity"), ("errata", "Errata"), ("provenance", "Provenance")]
+    nav += [("sensitivity", "Sensitivity"), ("quantities", "Quantities"), ("errata", "Errata")]
+    nav += [("provenance", "Provenance")]
     body = [_overview(out, outputs), _claims(claims)]
     body += [_chapter(c, t, outputs, use_views) for c, t in CHAPTERS.items()]
     if others:
@@ -459,8 +488,8 @@ def build_report(
         body.append(
             f'<section class="part chapter" id="chapter-other"><h2>Other scenarios</h2>{blocks}</section>'
         )
-    body += [_sensitivity(outputs), _errata(Path(errata) if errata is not None else default_errata_path()),
-             _provenance(out, outputs)]  # fmt: skip
+    errata_path = Path(errata) if errata is not None else default_errata_path()
+    body += [_sensitivity(outputs), _quantities(outputs), _errata(errata_path), _provenance(out, outputs)]
     document = h.page(title, subtitle, nav, "\n".join(body), plotly_js=js)
     with atomic_file(target) as fh:
         fh.write(document)

@@ -1,14 +1,44 @@
-"""What a thesis claim is: the runs that measure it, the metric and how to compare (:mod:`.claims` evaluates)."""
+"""What a thesis claim is: the runs that measure it, the metric, how to compare, and how tunings make a verdict.
+
+:mod:`.claims` evaluates the claims; the verdict rules are documented there.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 Ref = tuple[str, str]
 """(scenario, variant)."""
 
 TIE_RTOL = 0.01
 """Two values within this relative difference are a tie: neither side is better (1 %)."""
+
+THESIS = "thesis"
+"""Label of the thesis's own tuning (always the first)."""
+MATCHED = "matched"
+"""Label of the matched tuning: runs ``<variant>-matched`` or scenario ``<scenario>-matched``."""
+EACH_TUNED = "each tuned"
+"""Label of the tuning where each controller is tuned on its own: runs ``<variant>-tuned`` or ``<scenario>-tuned``."""
+SUFFIXES = {MATCHED: "matched", EACH_TUNED: "tuned"}
+"""Run-name suffix of each tuning beyond the thesis's."""
+
+VERDICTS = (
+    "confirmed",
+    "refuted",
+    "depends on tuning",
+    "no difference",
+    "not comparable",
+    "not run",
+)
+"""Verdicts of a claim (rules in :mod:`.claims`)."""
+
+MEASURED_STATES = ("holds", "fails", "tie")
+"""States of a tuning that count towards the verdict."""
+
+STATE_WORDS = {"holds": "holds", "fails": "refuted", "tie": "no difference"}
+"""How a measured tuning state reads in a verdict's detail."""
 
 
 @dataclass(frozen=True)
@@ -18,6 +48,18 @@ class Tuning:
     label: str
     claimed: tuple[Ref, ...]
     versus: tuple[Ref, ...]
+
+
+@dataclass(frozen=True)
+class RunTuning:
+    """One further tuning of a bound claim: candidate runs per group of :attr:`Claim.runs`.
+
+    A group without a run of this tuning keeps its thesis-tuning run; a tuning none of whose
+    groups has a run of its own is not run.
+    """
+
+    label: str
+    runs: tuple[tuple[Ref, ...], ...]
 
 
 @dataclass(frozen=True)
@@ -31,9 +73,11 @@ class Claim:
         metric: Metric key compared.
         kind: ``ordering``, ``bound`` or ``stability``.
         better: ``lower`` or ``higher`` (ordering claims).
-        tunings: Thesis tuning first, then the matched tuning (ordering, stability).
-        runs: Runs that must satisfy the bound (bound claims); each entry lists candidate
-            names of one run (the first that exists is used).
+        tunings: Thesis tuning first, then the others (matched, each tuned, ...; ordering and
+            stability claims); any number.
+        runs: Runs that must satisfy the bound at the thesis tuning (bound claims); each entry lists
+            candidate names of one run (the first that exists is used).
+        run_tunings: The bound claim's further tunings (:class:`RunTuning`).
         bound: Upper bound on the metric (bound claims).
         aggregate: For list-valued metrics (per axis): ``mean`` or ``maxabs``.
         null_value: Value of a metric present as ``null`` (e.g. ``inf`` for "no instability
@@ -53,6 +97,7 @@ class Claim:
     better: str = "lower"
     tunings: tuple[Tuning, ...] = ()
     runs: tuple[tuple[Ref, ...], ...] = ()
+    run_tunings: tuple[RunTuning, ...] = ()
     bound: float | None = None
     aggregate: str = "mean"
     null_value: float | None = None
@@ -66,3 +111,54 @@ class Claim:
         for t in self.tunings[:1]:
             refs += list(t.claimed) + list(t.versus)
         return {scn for scn, _ in refs}
+
+
+def verdict_of(states: Sequence[str]) -> str:
+    """Return the verdict from the per-tuning states (``TuningResult.state``; rules in :mod:`.claims`).
+
+    Args:
+        states: Per tuning ``holds``, ``fails``, ``tie``, ``not comparable`` or ``not run``.
+
+    """
+    measured = [s for s in states if s in MEASURED_STATES]
+    if not measured:
+        return "not comparable" if "not comparable" in states else "not run"
+    if all(s == "holds" for s in measured):
+        return "confirmed"
+    if all(s == "fails" for s in measured):
+        return "refuted"
+    if all(s == "tie" for s in measured):
+        return "no difference"
+    return "depends on tuning"
+
+
+def tuning_phrase(label: str) -> str:
+    """How a tuning is named in a verdict's detail: ``thesis tuning``, ``matched tuning``, ..."""
+    if label in (THESIS, MATCHED):
+        return f"{label} tuning"
+    if label == EACH_TUNED:
+        return "each controller's own tuning"
+    return label
+
+
+def _join(phrases: list[str]) -> str:
+    return phrases[0] if len(phrases) == 1 else ", ".join(phrases[:-1]) + " and " + phrases[-1]
+
+
+def verdict_detail(tunings: Sequence[Any]) -> str:
+    """Say what was measured at which tuning, e.g. ``holds at thesis tuning, refuted at matched tuning``.
+
+    Args:
+        tunings: Tuning results, each with a ``label`` and a ``state`` (``holds``, ``fails``, ``tie``,
+            ``not comparable``, ``not run``).
+
+    Measured tunings are grouped by outcome in the order they first appear; tunings not run or
+    not comparable are listed after a semicolon.
+
+    """
+    groups: dict[str, list[str]] = {}
+    for t in tunings:
+        groups.setdefault(t.state, []).append(tuning_phrase(t.label))
+    parts = [f"{STATE_WORDS[state]} at {_join(names)}" for state, names in groups.items() if state in STATE_WORDS]
+    rest = [f"{state}: {_join(names)}" for state, names in groups.items() if state not in STATE_WORDS]
+    return "; ".join(filter(None, [", ".join(parts), *rest]))

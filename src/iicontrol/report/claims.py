@@ -1,32 +1,43 @@
-"""The claims table: each thesis claim beside our measurement, with the numbers and the runs.
+"""The claims table: each thesis claim beside our measurement, with the numbers, their units and the runs.
 
-Verdicts:
+A claim is measured at each of its tunings (any number: the thesis's own first, then the
+matched tuning, then the tuning of each controller on its own, ...). Each tuning reads:
 
-- an **ordering** claim ("A beats B on metric m") is *confirmed* when the claimed
-  ordering holds at the thesis's tuning and at the matched tuning, *refuted* when
-  it is reversed at both, and *depends on tuning* otherwise; when only one tuning
-  was run the verdict is *partial* ("thesis tuning only"); when neither was run,
-  *not run*; when the runs exist but lack the metric, *not comparable*; when the two
-  sides agree within :data:`TIE_RTOL` (1 %) at every tuning, *no difference* (a tie
-  counts as neither holding nor reversed);
-- a **bound** claim ("both track accurately") is confirmed when every listed run
-  ends ``ok`` with the metric below the stated bound (our reading of the thesis's
-  words, printed in the table), refuted otherwise;
-- a **stability** claim ("B diverges, A does not") holds when the claimed run ends
-  ``ok`` and the other ``diverged``.
+- *holds*: the claimed ordering holds (an **ordering** claim, "A beats B on metric m"), every
+  listed run ends ``ok`` below the stated bound (a **bound** claim, "both track accurately"; the
+  bound is our reading of the thesis's words, printed in the table), or the claimed run ends
+  ``ok`` and the other ``diverged`` (a **stability** claim);
+- *fails*: the ordering is reversed, a run is above the bound or diverged, or the stability
+  outcome is not the claimed one;
+- *tie*: the two sides agree within the claim's ``rtol`` (:data:`TIE_RTOL`, 1 %): neither
+  holding nor reversed;
+- *not comparable*: the runs exist but lack the metric (e.g. too short for its window);
+- *not run*: the runs of that tuning do not exist (yet).
 
-Comparisons respect divergence: a run that ends ``ok`` beats one that diverged
-whatever the metric; of two diverged runs the later divergence is better.
+The **verdict** is read from the tunings that were measured (holds, fails or tie), so a
+tuning that has not been run never changes it:
 
-**Matched tuning.** A matched-tuning run is found by name: variant
-``<variant>-matched`` of the same scenario, the same variant in scenario
-``<scenario>-matched``, or (chapter 8) the ``matched`` variant of the I&I
-scenarios, whose target equals the L1 reference system. When only one side has
-a matched run, the other side keeps its thesis-tuning run.
+- *confirmed*: it holds at every measured tuning; *refuted*: it fails at every one (a
+  measured failure at the only tuning run is a refutation); *no difference*: a tie at every
+  one; *depends on tuning*: anything else, and the verdict's detail says which (``holds at
+  thesis tuning, refuted at matched tuning``);
+- *not comparable* or *not run*: no tuning was measured.
+
+The detail line also names the tunings that are not run or not comparable. Comparisons
+respect divergence: a run that ends ``ok`` beats one that diverged whatever the metric; of two
+diverged runs the later divergence is better. Every value carries the unit of its metric
+(:mod:`iicontrol.report.quantities`).
+
+**Runs of a tuning.** A matched-tuning run is found by name: variant ``<variant>-matched`` of
+the same scenario, the same variant in scenario ``<scenario>-matched``, or (chapter 8) the
+``matched`` variant of the I&I scenarios, whose target equals the L1 reference system; the
+tuning of each controller on its own likewise as ``<variant>-tuned`` or ``<scenario>-tuned``.
+When only one side has a run of a tuning, the other side keeps its thesis-tuning run.
 
 **Claims written by runners.** A scenario's ``summary.json`` may carry its own
 ``claims`` (a list, or a mapping id -> entry); one whose ``id`` equals a built-in
-claim's id, or is listed in its ``replaced_by``, takes that claim's place; the others
+claim's id, or is listed in its ``replaced_by``, takes that claim's place, and keeps the
+built-in tunings whose runs it does not cover (e.g. the each-tuned runs); the others
 are added. Entry format (all keys optional except ``claim``; other shapes accepted by
 :func:`parse_runner_claims`)::
 
@@ -37,59 +48,65 @@ are added. Entry format (all keys optional except ``claim``; other shapes accept
                  {"label": "matched", ...}],
      "verdict": "refuted", "note": "..."}
 
-``holds`` is computed from the values when absent; ``verdict`` from the tunings.
+``holds`` is computed from the values when absent; the verdict is computed from the tunings
+by the rules above (the entry's own ``verdict`` is used only when no tuning was measured).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
-from .claim_types import TIE_RTOL, Claim, Ref
+from .claim_types import MEASURED_STATES, THESIS, TIE_RTOL, VERDICTS, Claim, Ref, Tuning, verdict_detail, verdict_of
 from .collect import ScenarioOutput
+from .quantities import unit_of, with_unit
 from .thesis_claims import builtin_claims
 
-VERDICTS = (
-    "confirmed",
-    "refuted",
-    "depends on tuning",
-    "no difference",
-    "partial",
-    "not comparable",
-    "not run",
-)
 
 @dataclass
 class Measured:
-    """One run's side of a comparison."""
+    """One run's side of a comparison.
+
+    Attributes:
+        run: ``scenario/variant``.
+        value: The metric's value (None: not available).
+        status: ``ok`` or ``diverged``.
+        diverged_at: Time (quadrotor, s) or drilled distance (drilling, m) of divergence.
+        unit: Unit of the metric.
+        at_unit: Unit of ``diverged_at``.
+
+    """
 
     run: str
     value: float | None
     status: str
     diverged_at: float | None = None
+    unit: str = ""
+    at_unit: str = ""
 
     def describe(self, short: str | None = None) -> str:
-        """``name = value`` (or its divergence)."""
+        """``name: value unit`` (or its divergence)."""
         name = short or self.run
         if self.status == "diverged":
-            when = f" at t = {fmt_number(self.diverged_at)}" if self.diverged_at is not None else ""
-            tail = f", {fmt_number(self.value)}" if self.value is not None else ""
+            at = self.diverged_at
+            when = f" at {with_unit(fmt_number(at), self.at_unit)}" if at is not None else ""
+            tail = f", {with_unit(fmt_number(self.value), self.unit)}" if self.value is not None else ""
             return f"{name}: diverged{when}{tail}"
-        return f"{name}: {fmt_number(self.value)}"
+        return f"{name}: {with_unit(fmt_number(self.value), self.unit)}"
 
     def describe_status(self, short: str | None = None) -> str:
-        """``name: ok`` or ``name: diverged at t = ...``."""
+        """``name: ok`` or ``name: diverged at 5.366 s``."""
         name = short or self.run
         if self.status == "diverged" and self.diverged_at is not None:
-            return f"{name}: diverged at t = {fmt_number(self.diverged_at)}"
+            return f"{name}: diverged at {with_unit(fmt_number(self.diverged_at), self.at_unit)}"
         return f"{name}: {self.status}"
 
 
 @dataclass
 class TuningResult:
-    """The outcome of one tuning (or of a bound check)."""
+    """The outcome of one tuning of a claim."""
 
     label: str
     holds: bool | None
@@ -98,16 +115,32 @@ class TuningResult:
     tie: bool = False
 
     @property
-    def outcome(self) -> str | None:
-        """``holds``, ``reversed``, ``tie`` or None (not run, not comparable)."""
+    def state(self) -> str:
+        """``holds``, ``fails``, ``tie``, ``not comparable`` (runs without the metric) or ``not run``."""
         if self.tie:
             return "tie"
-        return None if self.holds is None else ("holds" if self.holds else "reversed")
+        if self.holds is not None:
+            return "holds" if self.holds else "fails"
+        return "not comparable" if self.sides else "not run"
 
 
 @dataclass
 class ClaimResult:
-    """A row of the claims table."""
+    """A row of the claims table.
+
+    Attributes:
+        id: The claim's identifier.
+        text: The claim.
+        thesis: Where the thesis makes it.
+        metric: Metric compared.
+        verdict: One of :data:`VERDICTS`.
+        tunings: One result per tuning, thesis first.
+        note: How the claim is read.
+        source: ``built-in`` or the scenario whose ``summary.json`` wrote it.
+        detail: What was measured at which tuning (:func:`verdict_detail`).
+        unit: Unit of the metric.
+
+    """
 
     id: str
     text: str
@@ -117,6 +150,8 @@ class ClaimResult:
     tunings: list[TuningResult]
     note: str = ""
     source: str = "built-in"
+    detail: str = ""
+    unit: str = ""
 
     @property
     def runs(self) -> list[str]:
@@ -163,6 +198,11 @@ def _number(value: Any, aggregate: str) -> float | None:
     return None
 
 
+def _units(out: ScenarioOutput, metric: str) -> tuple[str, str]:
+    """Units of ``metric`` and of the divergence point for the plant of ``out``."""
+    return unit_of(metric, out.plant), unit_of("diverged_at", out.plant)
+
+
 def lookup(
     outputs: Mapping[str, ScenarioOutput],
     ref: Ref,
@@ -180,6 +220,7 @@ def lookup(
     if out is None:
         return None
     run = f"{scn}/{variant}"
+    unit, at_unit = _units(out, metric)
     metrics = out.metrics.get(variant)
     if metrics is not None:
         value = _number(metrics.get(metric), aggregate)
@@ -190,13 +231,15 @@ def lookup(
             value=value,
             status=str(metrics.get("status", "ok")),
             diverged_at=_number(metrics.get("diverged_at"), aggregate),
+            unit=unit,
+            at_unit=at_unit,
         )
     table = out.summary.get(metric)
     if isinstance(table, Mapping) and variant in table:
-        return Measured(run=run, value=_number(table[variant], aggregate), status="ok")
+        return Measured(run=run, value=_number(table[variant], aggregate), status="ok", unit=unit)
     flat = out.summary.get(f"{metric}_{variant}")
     if flat is not None:
-        return Measured(run=run, value=_number(flat, aggregate), status="ok")
+        return Measured(run=run, value=_number(flat, aggregate), status="ok", unit=unit)
     return None
 
 
@@ -230,6 +273,24 @@ def _short(run: str, other: str) -> str:
     return a[1] if len(a) == 2 and len(b) == 2 and a[0] == b[0] else run
 
 
+def _ordering_tuning(claim: Claim, tuning: Tuning, a: Measured | None, b: Measured | None) -> TuningResult:
+    if a is None or b is None:
+        return TuningResult(tuning.label, None, [s for s in (a, b) if s is not None], "not run")
+    na, nb = _short(a.run, b.run), _short(b.run, a.run)
+    if claim.kind == "stability":
+        holds = a.status == "ok" and b.status == "diverged"
+        text = f"{a.describe_status(na)} vs {b.describe_status(nb)} ({'holds' if holds else 'fails'})"
+        return TuningResult(tuning.label, holds, [a, b], text)
+    outcome = _compare(a, b, claim.better, claim.rtol)
+    sep = (">" if claim.better == "higher" else "<") if outcome == "holds" else "vs"
+    mark = {"holds": "holds", "reversed": "reversed", "tie": f"equal within {claim.rtol:.0%}"}.get(
+        str(outcome), "not comparable"
+    )
+    text = f"{a.describe(na)} {sep} {b.describe(nb)} ({mark})"
+    holds_: bool | None = None if outcome in (None, "tie") else outcome == "holds"
+    return TuningResult(tuning.label, holds_, [a, b], text, tie=outcome == "tie")
+
+
 def _evaluate_ordering(claim: Claim, outputs: Mapping[str, ScenarioOutput]) -> list[TuningResult]:
     results: list[TuningResult] = []
     base: tuple[Measured | None, Measured | None] = (None, None)
@@ -238,85 +299,75 @@ def _evaluate_ordering(claim: Claim, outputs: Mapping[str, ScenarioOutput]) -> l
         b = _first(outputs, tuning.versus, claim)
         if i == 0:
             base = (a, b)
-        elif a is not None or b is not None:  # matched tuning: the other side keeps its thesis run
+        elif a is None and b is None:  # no run of this tuning: not run, whatever the thesis runs say
+            results.append(TuningResult(tuning.label, None, [], "not run"))
+            continue
+        else:  # the side without a run of this tuning keeps its thesis run
             a = a if a is not None else base[0]
             b = b if b is not None else base[1]
-        if a is None or b is None:
-            results.append(TuningResult(tuning.label, None, [s for s in (a, b) if s is not None], "not run"))
-            continue
-        na, nb = _short(a.run, b.run), _short(b.run, a.run)
-        if claim.kind == "stability":
-            holds = a.status == "ok" and b.status == "diverged"
-            text = f"{a.describe_status(na)} vs {b.describe_status(nb)} ({'holds' if holds else 'fails'})"
-            results.append(TuningResult(tuning.label, holds, [a, b], text))
-            continue
-        outcome = _compare(a, b, claim.better, claim.rtol)
-        sep = (">" if claim.better == "higher" else "<") if outcome == "holds" else "vs"
-        mark = {"holds": "holds", "reversed": "reversed", "tie": f"equal within {claim.rtol:.0%}"}.get(
-            str(outcome), "not comparable"
-        )
-        text = f"{a.describe(na)} {sep} {b.describe(nb)} ({mark})"
-        holds_: bool | None = None if outcome in (None, "tie") else outcome == "holds"
-        results.append(TuningResult(tuning.label, holds_, [a, b], text, tie=outcome == "tie"))
+        results.append(_ordering_tuning(claim, tuning, a, b))
     return results
 
 
-def _evaluate_bound(claim: Claim, outputs: Mapping[str, ScenarioOutput]) -> list[TuningResult]:
-    found = [_first(outputs, group, claim) for group in claim.runs]
+def _bound_tuning(
+    claim: Claim, label: str, found: list[Measured | None], base: list[Measured | None] | None
+) -> TuningResult:
+    if base is not None:  # a further tuning: groups without a run of their own keep the thesis run
+        if all(m is None for m in found):
+            return TuningResult(label, None, [], "not run")
+        found = [m if m is not None else b for m, b in zip(found, base, strict=True)]
     sides = [m for m in found if m is not None]
     if not sides or len(sides) < len(found):
-        return [TuningResult("thesis", None, sides, "not run" if not sides else "some runs missing")]
+        return TuningResult(label, None, sides, "not run" if not sides else "some runs missing")
     bound = claim.bound if claim.bound is not None else math.inf
     shown = "; ".join(s.describe() for s in sides)
     if any(s.status == "diverged" for s in sides):
         holds: bool | None = False
     elif any(s.value is None for s in sides):  # e.g. a run too short for the metric's window
-        return [TuningResult("thesis", None, sides, f"{shown} (metric not available)")]
+        return TuningResult(label, None, sides, f"{shown} (metric not available)")
     else:
         holds = all(s.value is not None and s.value < bound for s in sides)
     mark = "holds" if holds else "fails"
-    return [TuningResult("thesis", holds, sides, f"{shown} (bound {fmt_number(bound)}: {mark})")]
+    limit = with_unit(fmt_number(bound), sides[0].unit)
+    return TuningResult(label, holds, sides, f"{shown} (bound {limit}: {mark})")
 
 
-def verdict_of(outcomes: Sequence[bool | str | None], n_tunings: int) -> str:
-    """Return the verdict from the per-tuning outcomes.
+def _evaluate_bound(claim: Claim, outputs: Mapping[str, ScenarioOutput]) -> list[TuningResult]:
+    base = [_first(outputs, group, claim) for group in claim.runs]
+    results = [_bound_tuning(claim, THESIS, base, None)]
+    for tuning in claim.run_tunings:
+        found = [_first(outputs, group, claim) for group in tuning.runs]
+        results.append(_bound_tuning(claim, tuning.label, found, base))
+    return results
 
-    Args:
-        outcomes: Per tuning ``True``/``"holds"``, ``False``/``"reversed"``, ``"tie"``, or
-            None (not run or not comparable).
-        n_tunings: Tunings the claim defines.
 
-    """
-    mapped = ["holds" if o is True else "reversed" if o is False else o for o in outcomes]
-    known = [o for o in mapped if o is not None]
-    if not known:
-        return "not run"
-    if n_tunings > 1 and len(known) < n_tunings:
-        return "partial"
-    if all(o == "holds" for o in known):
-        return "confirmed"
-    if all(o == "reversed" for o in known):
-        return "refuted"
-    if all(o == "tie" for o in known):
-        return "no difference"
-    return "depends on tuning"
+def _decide(result: ClaimResult, fallback: str | None = None) -> ClaimResult:
+    """Set the verdict and its detail from the tunings (``fallback``: a runner's verdict, if none was measured)."""
+    states = [t.state for t in result.tunings]
+    verdict = verdict_of(states)
+    if fallback in VERDICTS and not any(s in MEASURED_STATES for s in states):
+        verdict = str(fallback)
+    result.verdict, result.detail = verdict, verdict_detail(result.tunings)
+    return result
+
+
+def _claim_unit(claim_metric: str, outputs: Iterable[ScenarioOutput]) -> str:
+    plants = {o.plant for o in outputs}
+    return unit_of(claim_metric, plants.pop() if len(plants) == 1 else "quadrotor")
 
 
 def evaluate_claim(claim: Claim, outputs: Mapping[str, ScenarioOutput]) -> ClaimResult:
     """Measure one built-in claim on the collected outputs."""
-    if claim.kind == "bound":
-        tunings = _evaluate_bound(claim, outputs)
-        n = 1
-    else:
-        tunings = _evaluate_ordering(claim, outputs)
-        n = len(claim.tunings)
-    verdict = verdict_of([t.outcome for t in tunings], n)
-    if verdict == "not run" and any(t.sides for t in tunings):
-        verdict = "not comparable"  # the runs exist but lack the metric (e.g. too short for its window)
-    return ClaimResult(claim.id, claim.text, claim.thesis, claim.metric, verdict, tunings, claim.note)
+    tunings = _evaluate_bound(claim, outputs) if claim.kind == "bound" else _evaluate_ordering(claim, outputs)
+    mine = [outputs[s] for s in claim.scenarios() if s in outputs]
+    result = ClaimResult(
+        claim.id, claim.text, claim.thesis, claim.metric, "", tunings, claim.note,
+        unit=_claim_unit(claim.metric, mine) if claim.metric != "status" else "",
+    )  # fmt: skip
+    return _decide(result)
 
 
-def _side(entry: Any, scenario: str) -> Measured | None:
+def _side(entry: Any, scenario: str, units: tuple[str, str]) -> Measured | None:
     if not isinstance(entry, Mapping):
         return None
     run = str(entry.get("run", "?"))
@@ -327,6 +378,8 @@ def _side(entry: Any, scenario: str) -> Measured | None:
         value=_number(entry.get("value"), "mean"),
         status=str(entry.get("status", "ok")),
         diverged_at=_number(entry.get("diverged_at"), "mean"),
+        unit=units[0],
+        at_unit=units[1],
     )
 
 
@@ -347,9 +400,12 @@ def _block_text(block: Mapping[str, Any], label: str, runs: Iterable[str]) -> st
     return "; ".join(parts) + mark
 
 
-def _runner_tuning(block: Mapping[str, Any], label: str, out: ScenarioOutput, better: str) -> TuningResult:
+def _runner_tuning(
+    block: Mapping[str, Any], label: str, out: ScenarioOutput, better: str, metric: str
+) -> TuningResult:
     """One tuning of a runner-written claim: the documented format, or any block with ``holds``."""
-    a, b = _side(block.get("claimed"), out.name), _side(block.get("versus"), out.name)
+    units = _units(out, metric)
+    a, b = _side(block.get("claimed"), out.name, units), _side(block.get("versus"), out.name, units)
     holds = block.get("holds")
     tie = False
     if not isinstance(holds, bool):
@@ -379,8 +435,8 @@ def parse_runner_claims(out: ScenarioOutput) -> list[ClaimResult]:
     the format of the module docstring), ``thesis_tuning`` / ``matched_tuning`` blocks
     (any ``<label>_tuning`` key), or a ``comparisons`` list (label ``comparison``).
     Each block may give ``holds``; ``claimed``/``versus`` sides give the numbers,
-    otherwise its scalar entries are shown. The entry's ``verdict`` is used when it is
-    one of :data:`VERDICTS`, else computed from the tunings.
+    otherwise its scalar entries are shown. The verdict is computed from the tunings
+    (:func:`verdict_of`); the entry's own ``verdict`` is kept only when no tuning was measured.
     """
     raw = out.summary.get("claims")
     if isinstance(raw, Mapping):
@@ -415,23 +471,39 @@ def parse_runner_claims(out: ScenarioOutput) -> list[ClaimResult]:
                     for i, c in enumerate(comparisons)
                     if isinstance(c, Mapping)
                 ]
-        tunings = [_runner_tuning(block, label, out, better) for label, block in blocks]
-        verdict = str(entry.get("verdict", "")).strip().lower()
-        if verdict not in VERDICTS:
-            verdict = verdict_of([t.outcome for t in tunings], max(len(tunings), 1))
-        results.append(
-            ClaimResult(
-                id=str(entry.get("id", f"{out.name}-{n + 1}")),
-                text=str(entry.get("claim", entry.get("text", ""))),
-                thesis=str(entry.get("thesis", out.meta.get("thesis", ""))),
-                metric=str(entry.get("metric", entry.get("measure", ""))),
-                verdict=verdict,
-                tunings=tunings,
-                note=str(entry.get("note", "")),
-                source=out.name,
-            )
+        metric = str(entry.get("metric", entry.get("measure", "")))
+        tunings = [_runner_tuning(block, label, out, better, metric) for label, block in blocks]
+        claim = ClaimResult(
+            id=str(entry.get("id", f"{out.name}-{n + 1}")),
+            text=str(entry.get("claim", entry.get("text", ""))),
+            thesis=str(entry.get("thesis", out.meta.get("thesis", ""))),
+            metric=metric,
+            verdict="",
+            tunings=tunings,
+            note=str(entry.get("note", "")),
+            source=out.name,
+            unit=unit_of(metric, out.plant),
         )
+        results.append(_decide(claim, str(entry.get("verdict", "")).strip().lower()))
     return results
+
+
+def _with_builtin_tunings(written: ClaimResult, builtin: ClaimResult) -> ClaimResult:
+    """``written`` plus the built-in claim's further tunings that it does not cover (e.g. each tuned).
+
+    A built-in tuning is covered when ``written`` has a tuning of the same label or measures one of
+    the tuning's own runs (those that are not the built-in thesis-tuning runs).
+    """
+    labels = {t.label for t in written.tunings}
+    runs = set(written.runs)
+    thesis_runs = {s.run for s in builtin.tunings[0].sides} if builtin.tunings else set()
+    extra = [
+        t for t in builtin.tunings[1:]
+        if t.label not in labels and not runs.intersection({s.run for s in t.sides} - thesis_runs)
+    ]  # fmt: skip
+    if not extra:
+        return written
+    return _decide(replace(written, tunings=[*written.tunings, *extra]))
 
 
 def evaluate_claims(
@@ -461,7 +533,7 @@ def evaluate_claims(
         if replacement is None:
             results.append(evaluate_claim(claim, by_name))
         elif replacement.id not in placed:
-            results.append(replacement)
+            results.append(_with_builtin_tunings(replacement, evaluate_claim(claim, by_name)))
             placed.add(replacement.id)
     results += [c for c in written if c.id not in placed]
     return results

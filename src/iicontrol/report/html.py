@@ -45,6 +45,12 @@ pre { background:var(--soft); padding:8px; overflow-x:auto; }
 .v-partial { background:#e6f0ff; color:#1d3f73; border-color:#a9c4f1; }
 .v-no-difference { background:#f0ebff; color:#47307a; border-color:#cbbdf0; }
 .v-not-run, .v-not-comparable, .s-not-run { background:#eef0f3; color:#5b6470; border-color:#d8dee4; }
+.t-holds { background:#e3f9e5; color:#0e5a1c; }
+.t-fails { background:#ffe3e3; color:#8a1c1c; }
+.t-tie { background:#f0ebff; color:#47307a; }
+.t-not-run, .t-not-comparable { background:#eef0f3; color:#5b6470; }
+div.tuning { margin:0 0 6px; }
+span.detail { font-size:12px; }
 .scenario { border:1px solid var(--line); border-radius:6px; padding:4px 16px 10px; margin:14px 0; }
 .figures { display:grid; grid-template-columns: repeat(auto-fill, minmax(520px, 1fr)); gap:12px; }
 figure.fig { margin:0; border:1px solid var(--line); border-radius:4px; padding:6px; background:#fff; }

@@ -10,7 +10,8 @@ the conclusions move with them:
   from a C_f scenario (a name containing ``cf``), any table with a ``cf_formula``
   column, or else the chapter 8 runs themselves grouped by their ``plant.cf_formula``.
 
-Absent inputs give an empty list; the report then says which scenario to run.
+Absent inputs give an empty list; the report then says which scenario to run. Column
+headers carry their units (``name [unit]``, :mod:`iicontrol.report.quantities`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from typing import Any
 
 from .claims import fmt_number
 from .collect import ScenarioOutput, read_table
+from .quantities import labelled
 
 MAX_ROWS = 60
 """Rows shown per table (the full table stays in the scenario directory)."""
@@ -52,8 +54,8 @@ def _config_value(cfg: dict[str, Any], dotted: str) -> Any:
     return node
 
 
-def _from_frame(title: str, source: str, frame: Any, note: str = "") -> SensitivityTable:
-    columns = [str(c) for c in frame.columns]
+def _from_frame(title: str, source: str, frame: Any, plant: str, note: str = "") -> SensitivityTable:
+    columns = [labelled(str(c), plant) for c in frame.columns]
     rows = [[fmt_number(_plain(v)) for v in rec] for rec in frame.head(MAX_ROWS).itertuples(index=False)]
     if len(frame) > MAX_ROWS:
         note = (note + " " if note else "") + f"First {MAX_ROWS} of {len(frame)} rows."
@@ -72,7 +74,7 @@ def _from_variants(
     title: str, out: ScenarioOutput, params: Sequence[str], note: str = ""
 ) -> SensitivityTable:
     present = [m for m in _METRICS if any(m in met for met in out.metrics.values())]
-    columns = ["variant", *params, *present]
+    columns = ["variant", *params, *[labelled(m, out.plant) for m in present]]
     rows = []
     for variant, metrics in out.metrics.items():
         cfg = out.configs.get(variant, {})
@@ -110,7 +112,7 @@ def _sensitivity_tables(
         title = f"{label}: {out.name}"
         frame = read_table(out.table) if out.table is not None else None
         if frame is not None:
-            tables.append(_from_frame(title, out.name, frame))
+            tables.append(_from_frame(title, out.name, frame, out.plant))
         elif out.metrics:
             tables.append(_from_variants(title, out, (key,)))
     return tables
@@ -145,7 +147,7 @@ def cf_sensitivity(outputs: Sequence[ScenarioOutput]) -> list[SensitivityTable]:
         SensitivityTable(
             "C_f reading of the chapter 8 runs",
             "ch8-*",
-            ["scenario", "variant", "cf_formula", *metrics],
+            ["scenario", "variant", "cf_formula", *[labelled(m, "drilling") for m in metrics]],
             rows[:MAX_ROWS],
             note,
         )

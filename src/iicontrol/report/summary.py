@@ -20,8 +20,10 @@ from pathlib import Path
 from typing import Any
 
 from ..io import atomic_file
+from .claim_types import tuning_phrase
 from .claims import ClaimResult, fmt_number
 from .collect import ScenarioOutput
+from .quantities import labelled, unit_of, with_unit
 
 KEY_METRICS = (
     "status", "diverged_at", "diverged_reason", "pos_err_max_20_30", "pos_err_rms", "pos_err_rms_after_10",
@@ -40,6 +42,15 @@ MD_METRICS = (
 """Metrics shown in ``summary.md`` (where any row has them)."""
 
 
+CLAIMS_LEGEND_MD = (
+    "Verdicts read only the tunings that were measured: *confirmed* (holds at every one), *refuted* (fails at "
+    "every one), *no difference* (equal within 1 % at every one), *depends on tuning* (otherwise; the verdict "
+    "says which tuning gave what), *not run* / *not comparable* (nothing measured). A tuning not yet run never "
+    "changes the verdict. Values carry their units (docs/quantities.md)."
+)
+"""The verdict legend of ``summary.md`` (the rules of :mod:`iicontrol.report.claims`)."""
+
+
 def key_metrics() -> tuple[str, ...]:
     """Return the key metrics of the summaries, without the status fields."""
     return tuple(k for k in KEY_METRICS if k not in LEAD_COLUMNS)
@@ -50,7 +61,7 @@ def rows_for(out: ScenarioOutput) -> list[dict[str, Any]]:
     keys = key_metrics()
     rows: list[dict[str, Any]] = []
     for variant, metrics in out.metrics.items():
-        row: dict[str, Any] = {"scenario": out.name, "chapter": out.chapter, "variant": variant}
+        row: dict[str, Any] = {"scenario": out.name, "chapter": out.chapter, "variant": variant, "plant": out.plant}
         row["status"] = metrics.get("status", "ok")
         row["diverged_at"] = metrics.get("diverged_at")
         row["diverged_reason"] = metrics.get("diverged_reason")
@@ -59,7 +70,7 @@ def rows_for(out: ScenarioOutput) -> list[dict[str, Any]]:
         row["details"] = json.dumps(other, sort_keys=False) if other else None
         rows.append(row)
     if not rows:
-        row = {"scenario": out.name, "chapter": out.chapter, "variant": "", "status": "ok"}
+        row = {"scenario": out.name, "chapter": out.chapter, "variant": "", "status": "ok", "plant": out.plant}
         row.update(
             {k: out.summary[k] for k in keys if k in out.summary and not isinstance(out.summary[k], dict)}
         )
@@ -175,12 +186,13 @@ def summary_markdown(
         ]
     present = {k for row in rows for k, v in row.items() if v is not None and v != ""}
     metrics = [m for m in MD_METRICS if m in present]
-    header = ["scenario", "variant", "status", *metrics]
+    header = ["scenario", "variant", "status", *[labelled(m, None) for m in metrics]]
     lines += ["## Runs", "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for row in rows:
         status = str(row.get("status", ""))
         if status == "diverged" and row.get("diverged_at") is not None:
-            status += f" at {fmt_number(row.get('diverged_at'))}"
+            at_unit = unit_of("diverged_at", str(row.get("plant") or "quadrotor"))
+            status += f" at {with_unit(fmt_number(row.get('diverged_at')), at_unit)}"
         cells = [str(row.get("scenario", "")), str(row.get("variant", "")), status]
         cells += [_md_cell(row.get(m)) for m in metrics]
         lines.append("| " + " | ".join(_md_cell(c) for c in cells) + " |")
@@ -188,7 +200,7 @@ def summary_markdown(
         "",
         "## Wall time per scenario",
         "",
-        "| scenario | runs | status | wall_s | cached |",
+        "| scenario | runs | status | wall_s [s] | cached |",
         "|---|---|---|---|---|",
     ]
     seen: dict[str, list[Mapping[str, Any]]] = {}
@@ -201,14 +213,18 @@ def summary_markdown(
             f"{'yes' if group[0].get('cached') else 'no'} |"
         )
     if claims:
-        lines += ["", "## Thesis claims", "", "| claim | thesis | verdict | thesis tuning | matched tuning |",
-                  "|---|---|---|---|---|"]  # fmt: skip
+        lines += ["", "## Thesis claims", "", CLAIMS_LEGEND_MD, ""]
+        lines += ["| claim | thesis | metric [unit] | verdict | measured at each tuning |", "|---|---|---|---|---|"]
         for c in claims:
-            t0 = c.tunings[0].text if c.tunings else "—"
-            t1 = c.tuning("matched").text if c.tuning("matched") is not None else "—"  # type: ignore[union-attr]
+            measured = "<br>".join(
+                f"*{tuning_phrase(t.label)}* ({t.state})" + (f": {t.text}" if t.text not in ("", t.state) else "")
+                for t in c.tunings
+            ) or "—"
+            metric = f"`{c.metric}` [{c.unit}]" if c.unit else f"`{c.metric}`"
+            verdict = f"**{c.verdict}**" + (f": {c.detail}" if c.detail else "")
             lines.append(
-                f"| {_md_cell(c.text)} | {_md_cell(c.thesis)} | {c.verdict} | {_md_cell(t0)} | "
-                f"{_md_cell(t1)} |"
+                f"| {_md_cell(c.text)} | {_md_cell(c.thesis)} | {_md_cell(metric)} | {_md_cell(verdict)} | "
+                f"{_md_cell(measured)} |"
             )
     errors = [r for r in rows if r.get("status") == "error"]
     if errors:

@@ -1,9 +1,19 @@
 """The thesis's claims that the report checks (verdict rules in :mod:`.claims`).
 
-Each claim names the metric, the runs at the thesis's tuning and the
-candidate names of the matched-tuning runs (``<variant>-matched``, scenario
-``<scenario>-matched``, or the chapter 8 ``matched`` variant), and, for claims
-phrased as "accurately" or "acceptably", the bound we read into the words.
+Each claim names the metric, the runs at the thesis's tuning and the candidate names of
+the runs at its other tunings, and, for claims phrased as "accurately" or "acceptably", the
+bound we read into the words. The tunings:
+
+- *thesis*: the gains the thesis uses (docs/model.md, Pinned defaults);
+- *matched*: the compared controllers given the same error dynamics (``<variant>-matched``,
+  scenario ``<scenario>-matched``, or the chapter 8 ``matched`` variant). Chapter 5:
+  ``backstepping-matched`` with ``Γ1 = 14 − √37``, ``Γ2 = 14 + √37``, whose small-angle error
+  system ``(Z̄1, Z2)`` has the I&I poles −8, −20 (``s² + (Γ1 + Γ2) s + Γ1Γ2 + 1 = (s + 8)(s + 20)``,
+  docs/model.md, Command-filtered backstepping); chapter 6: the Luenberger observer at the I&I
+  error-decay rate; chapter 7: the L1 reference system with the I&I poles; chapter 8: the I&I
+  target equal to the L1 reference system;
+- *each tuned* (chapters 5 to 7): every controller tuned on its own (``<variant>-tuned`` or
+  ``<scenario>-tuned``); not run until those variants exist.
 """
 
 from __future__ import annotations
@@ -11,24 +21,32 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from .claim_types import Claim, Ref, Tuning
+from .claim_types import EACH_TUNED, MATCHED, SUFFIXES, THESIS, Claim, Ref, RunTuning, Tuning
 
 
-def _matched(*refs: Ref) -> tuple[Ref, ...]:
+def _renamed(refs: Sequence[Ref], label: str) -> tuple[Ref, ...]:
+    """Candidate names of the runs of tuning ``label``: ``<variant>-<suffix>``, then ``<scenario>-<suffix>``."""
+    suffix = SUFFIXES[label]
     out: list[Ref] = []
     for scn, var in refs:
-        out += [(scn, f"{var}-matched"), (f"{scn}-matched", var)]
+        out += [(scn, f"{var}-{suffix}"), (f"{scn}-{suffix}", var)]
     return tuple(out)
 
 
-def _pair(label_scn: str, claimed: Sequence[str], versus: Sequence[str]) -> tuple[Tuning, Tuning]:
-    thesis = Tuning("thesis", tuple((label_scn, v) for v in claimed), tuple((label_scn, v) for v in versus))
-    matched = Tuning(
-        "matched",
-        _matched(*((label_scn, v) for v in claimed)),
-        _matched(*((label_scn, v) for v in versus)),
-    )
-    return thesis, matched
+def _tunings(scn: str, claimed: Sequence[str], versus: Sequence[str], labels: Sequence[str]) -> tuple[Tuning, ...]:
+    """Return the thesis tuning of ``claimed`` vs ``versus`` in scenario ``scn``, then one tuning per label."""
+    a, b = [(scn, v) for v in claimed], [(scn, v) for v in versus]
+    return (Tuning(THESIS, tuple(a), tuple(b)), *(Tuning(lab, _renamed(a, lab), _renamed(b, lab)) for lab in labels))
+
+
+def _pair(scn: str, claimed: Sequence[str], versus: Sequence[str]) -> tuple[Tuning, ...]:
+    """Thesis, matched and each-tuned tunings (chapters 5 to 7)."""
+    return _tunings(scn, claimed, versus, (MATCHED, EACH_TUNED))
+
+
+def _run_tunings(runs: Sequence[Sequence[Ref]], labels: Sequence[str]) -> tuple[RunTuning, ...]:
+    """Further tunings of a bound claim's runs."""
+    return tuple(RunTuning(lab, tuple(_renamed(group, lab) for group in runs)) for lab in labels)
 
 
 def _drilling_claims() -> list[Claim]:
@@ -78,6 +96,9 @@ def _drilling_claims() -> list[Claim]:
 def builtin_claims() -> list[Claim]:
     """Return the thesis's claims that the report checks, in chapter order."""
     observer_ii = ("ii-observer", "ii", "ii-ii")
+    nominal = ((("ch5-nominal", "ii"),), (("ch5-nominal", "backstepping"),))
+    observer = (tuple(("ch6-observers", v) for v in observer_ii),)
+    adaptive = ((("ch7-adaptive", "ii-adaptive"),), (("ch7-adaptive", "l1-adaptive"),))
     return [
         Claim(
             id="ch5-nominal-accuracy",
@@ -85,7 +106,8 @@ def builtin_claims() -> list[Claim]:
             thesis="5.4.1, Figs 5.2-5.7",
             metric="pos_err_max_20_30",
             kind="bound",
-            runs=((("ch5-nominal", "ii"),), (("ch5-nominal", "backstepping"),)),
+            runs=nominal,
+            run_tunings=_run_tunings(nominal, (MATCHED, EACH_TUNED)),
             bound=0.01,
             note="'accurately' read as a maximum position error below 1 cm over t in [20, 30] s",
         ),
@@ -153,10 +175,14 @@ def builtin_claims() -> list[Claim]:
             thesis="6.4, Fig. 6.4",
             metric="vel_est_err_mean",
             kind="bound",
-            runs=(tuple(("ch6-observers", v) for v in observer_ii),),
+            runs=observer,
+            run_tunings=_run_tunings(observer, (EACH_TUNED,)),
             bound=0.01,
             aggregate="maxabs",
-            note="'zero mean' read as |mean| below 0.01 m/s on every axis over t >= 5 s",
+            note=(
+                "'zero mean' read as |mean| below 0.01 m/s on every axis over t >= 5 s; the matched tuning "
+                "changes only the Luenberger observer, so this claim has no matched run"
+            ),
         ),
         Claim(
             id="ch7-smoothness",
@@ -173,7 +199,8 @@ def builtin_claims() -> list[Claim]:
             thesis="7.3-7.4, Figs 7.3-7.10",
             metric="pos_err_max_20_30",
             kind="bound",
-            runs=((("ch7-adaptive", "ii-adaptive"),), (("ch7-adaptive", "l1-adaptive"),)),
+            runs=adaptive,
+            run_tunings=_run_tunings(adaptive, (MATCHED, EACH_TUNED)),
             bound=0.05,
             note="'acceptable' read as a maximum position error below 5 cm over t in [20, 30] s",
         ),

@@ -11,15 +11,23 @@ loaded, the resolved variant when it is validated: nothing runs before both have
 
 from __future__ import annotations
 
+import os
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..errors import ConfigError, UnknownNameError
-from ..overrides import apply_overrides, flatten_tables
-from .runner_options import FIGURE_SETS, RunnerSection, check_names, section_name, validate_section
+from ..errors import ConfigError, UnknownNameError, did_you_mean
+from ..overrides import apply_overrides, flatten_tables, table_keys
+from .runner_options import (
+    FIGURE_SETS,
+    RUNNER_SECTIONS,
+    RunnerSection,
+    check_names,
+    section_name,
+    validate_section,
+)
 
 if TYPE_CHECKING:
     from ..drilling.config import DrillingConfig
@@ -90,7 +98,8 @@ class Scenario:
         """Plain configuration of one variant with user overrides applied (not yet validated)."""
         if self.variants and variant not in self.variants:
             raise UnknownNameError(
-                f"--variant: unknown variant {variant!r} of {self.name}; allowed: {', '.join(self.variants)}"
+                f"--variant: unknown variant {variant!r} of {self.name}{did_you_mean(variant, self.variants)}; "
+                f"allowed: {', '.join(self.variants)}"
             )
         data = apply_overrides(self.base, self.variants.get(variant, {}))
         data = apply_overrides(data, overrides or {})
@@ -101,6 +110,8 @@ class Scenario:
         """Validate resolved plain data with the plant's model (the runner's settings table left out).
 
         Raises:
+            UnknownNameError: For a table that is neither the plant's nor the runner's (naming the
+                allowed ones, and the runner's key closest to what the table holds).
             ConfigError: Naming every bad field (and an unknown runner or figure set).
 
         """
@@ -109,12 +120,33 @@ class Scenario:
         if self.section is not None:
             data.pop(self.section, None)
         if self.plant == "drilling":
-            from ..drilling.config import validate_config
+            from ..drilling.config import DrillingConfig, validate_config
 
+            self._check_tables(data, table_keys(DrillingConfig))
             return validate_config(data)
-        from ..quadrotor.config import validate_quadrotor
+        from ..quadrotor.config import QuadrotorConfig, validate_quadrotor
 
+        self._check_tables(data, table_keys(QuadrotorConfig))
         return validate_quadrotor(data)
+
+    def _check_tables(self, data: dict[str, Any], plant_tables: list[str]) -> None:
+        """Reject a top-level table that neither the plant's configuration nor this scenario's runner has."""
+        allowed = plant_tables + ([self.section] if self.section else [])
+        for key, value in data.items():
+            if key in allowed:
+                continue
+            hint = did_you_mean(key, allowed)
+            owners = [runner for runner, (table, _) in RUNNER_SECTIONS.items() if table == key]
+            if owners:
+                hint += f" ([{key}] holds the settings of runner {owners[0]!r}; this scenario's runner is "
+                hint += f"{self.runner!r})"
+            elif not hint and self.section is not None and isinstance(value, dict) and value:
+                # e.g. the runner's settings given under an old or wrong table name: --set extra.amplitud=0.3
+                section_model = RUNNER_SECTIONS[self.runner][1]
+                hint = did_you_mean(next(iter(value)), table_keys(section_model), prefix=f"{self.section}.")
+            raise UnknownNameError(
+                f"{key}: unknown key (allowed keys of the configuration: {', '.join(allowed)}){hint}"
+            )
 
     def validate(self, variant: str, overrides: dict[str, Any] | None = None) -> QuadrotorConfig | DrillingConfig:
         """Resolve and validate the configuration of one variant (quadrotor or drilling model)."""
@@ -122,7 +154,7 @@ class Scenario:
         try:
             return self.config_from(data)
         except ConfigError as exc:
-            raise ConfigError(f"{self.name}/{variant}: {exc}") from None
+            raise type(exc)(f"{self.name}/{variant}: {exc}") from None
 
     def options(self, overrides: dict[str, Any] | None = None) -> RunnerSection | None:
         """Return the runner's settings with user overrides applied (None: the runner takes none).
@@ -137,7 +169,7 @@ class Scenario:
         try:
             return validate_section(self.runner, data.get(self.section, {}))
         except ConfigError as exc:
-            raise ConfigError(f"{self.name}: {exc}") from None
+            raise type(exc)(f"{self.name}: {exc}") from None
 
     def with_controller_variant(self, controller: str) -> Scenario:
         """Scenario whose only variant runs ``controller`` (the ``--controller`` alias)."""
@@ -148,7 +180,8 @@ class Scenario:
 
             if controller not in controller_names():
                 raise UnknownNameError(
-                    f"--controller: unknown controller {controller!r}; allowed: {', '.join(controller_names())}"
+                    f"--controller: unknown controller {controller!r}{did_you_mean(controller, controller_names())}; "
+                    f"allowed: {', '.join(controller_names())}"
                 )
         return Scenario(self.name, self.base, {controller: {"inner.controller": controller}}, self.path)
 
@@ -162,21 +195,17 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
             or bad runner settings.
 
     """
-    text_path = str(name_or_path)
-    path = Path(text_path)
-    if text_path.endswith(".toml") and path.exists():
-        raw_bytes = path.read_bytes()
-        name = path.stem
-    else:
-        res = _data_dir().joinpath(f"{text_path}.toml")
-        if not res.is_file():
-            raise UnknownNameError(
-                f"unknown scenario {text_path!r}; allowed: {', '.join(scenario_names())} (or a path to a .toml file)"
-            )
-        raw_bytes = res.read_bytes()
-        name = text_path
+    if not isinstance(name_or_path, (str, os.PathLike)):
+        raise ConfigError(
+            f"scenario: must be a scenario name or a path to a .toml file (got {type(name_or_path).__name__} "
+            f"{name_or_path!r:.60})"
+        )
+    text_path = os.fspath(name_or_path)
+    raw_bytes, name = _read_scenario_file(text_path)
     try:
         raw = tomllib.loads(raw_bytes.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{text_path}: not UTF-8 text (byte {exc.start}); save the file as UTF-8") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{text_path}: invalid TOML: {exc}") from None
     variants = raw.pop("variants", {})
@@ -189,7 +218,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     try:
         check_names(meta, plant)
     except ConfigError as exc:
-        raise ConfigError(f"{text_path}: {exc}") from None
+        raise type(exc)(f"{text_path}: {exc}") from None
     scn = Scenario(
         name=meta.get("name", name),
         base=raw,
@@ -198,6 +227,26 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     )
     scn.options()  # the runner's settings, checked now
     return scn
+
+
+def _read_scenario_file(text_path: str) -> tuple[bytes, str]:
+    """Bytes and name of a scenario file given by path (``*.toml``) or shipped name."""
+    if text_path.endswith(".toml") and "\0" not in text_path:
+        path = Path(text_path)
+        try:
+            return path.read_bytes(), path.stem
+        except FileNotFoundError:
+            pass  # maybe a shipped name ending in .toml: looked up below
+        except OSError as exc:
+            raise ConfigError(f"{text_path}: cannot read the scenario file ({exc.strerror or exc})") from None
+    names = scenario_names()
+    if text_path.removesuffix(".toml") in names:
+        name = text_path.removesuffix(".toml")
+        return _data_dir().joinpath(f"{name}.toml").read_bytes(), name
+    raise UnknownNameError(
+        f"unknown scenario {text_path!r:.200}{did_you_mean(text_path, names)}; "
+        f"allowed: {', '.join(names)} (or a path to a .toml file)"
+    )
 
 
 def list_scenarios() -> list[dict[str, str]]:

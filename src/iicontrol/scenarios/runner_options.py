@@ -15,10 +15,10 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, Strict, ValidationError, model_validator
+from pydantic import ConfigDict, Field, ValidationError, model_validator
 
-from ..errors import ConfigError
-from ..overrides import format_validation_error
+from ..errors import ConfigError, UnknownNameError, did_you_mean
+from ..validation import ConfigTable, Flag, Integer, Real, config_error
 
 RUNNER_NAMES = (
     "variants",
@@ -39,20 +39,13 @@ FIGURE_SETS: dict[str, tuple[str, ...]] = {
 """Comparison figure sets a scenario of each plant can name in ``[scenario] figures`` (first: the default)."""
 
 
-def _not_bool(value: Any) -> Any:
-    if isinstance(value, bool):
-        raise ValueError("must be a number, not a boolean")
-    return value
-
-
-Number = Annotated[float, BeforeValidator(_not_bool), Field(allow_inf_nan=False)]
+Number = Annotated[Real, Field(allow_inf_nan=False)]
 Positive = Annotated[Number, Field(gt=0)]
 NonNegative = Annotated[Number, Field(ge=0)]
-Integer = Annotated[int, Strict()]
 
 
-class RunnerSection(BaseModel):
-    """Base of every runner section: unknown keys are errors, values are checked on assignment."""
+class RunnerSection(ConfigTable):
+    """Base of every runner section: unknown keys are errors, the settings are immutable once validated."""
 
     model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=True)
 
@@ -84,8 +77,8 @@ class UncertainSection(RunnerSection):
 
         if self.a_star_controller not in controller_names():
             raise ValueError(
-                f"a_star_controller: unknown controller {self.a_star_controller!r}; "
-                f"allowed: {', '.join(controller_names())}"
+                f"a_star_controller: unknown controller {self.a_star_controller!r}"
+                f"{did_you_mean(self.a_star_controller, controller_names())}; allowed: {', '.join(controller_names())}"
             )
         return self
 
@@ -143,7 +136,7 @@ class ObserversSection(RunnerSection):
     pole_ratio: Annotated[Number, Field(gt=1.0)] = 1.5
     tradeoff_lambda: list[Positive] = [1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 20.0, 30.0, 50.0]
     tradeoff_slow_poles: list[Positive] = []
-    compare: bool = True
+    compare: Flag = True
 
 
 class AdaptiveSection(RunnerSection):
@@ -200,10 +193,7 @@ def validate_section(runner: str, data: Any) -> RunnerSection | None:
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        text = format_validation_error(exc, prefix=f"{name}.")
-        if any(err["type"] == "extra_forbidden" for err in exc.errors()):
-            text += f" (allowed keys of [{name}]: {', '.join(model.model_fields)})"
-        raise ConfigError(text) from None
+        raise config_error(exc, prefix=f"{name}.", model=model) from None
 
 
 def check_names(meta: Any, plant: str) -> None:
@@ -217,11 +207,15 @@ def check_names(meta: Any, plant: str) -> None:
         raise ConfigError(f"scenario: must be a table (got {meta!r})")
     runner = meta.get("runner", "variants")
     if runner not in RUNNER_NAMES:
-        raise ConfigError(f"scenario.runner: unknown runner {runner!r}; allowed: {', '.join(RUNNER_NAMES)}")
+        raise UnknownNameError(
+            f"scenario.runner: unknown runner {runner!r}{did_you_mean(runner, RUNNER_NAMES)}; "
+            f"allowed: {', '.join(RUNNER_NAMES)}"
+        )
     sets = FIGURE_SETS.get(plant, ())
     figures = meta.get("figures", sets[0] if sets else None)
     if sets and figures not in sets:
-        raise ConfigError(
-            f"scenario.figures: unknown figure set {figures!r} for a {plant} scenario; allowed: {', '.join(sets)}"
+        raise UnknownNameError(
+            f"scenario.figures: unknown figure set {figures!r} for a {plant} scenario"
+            f"{did_you_mean(figures, sets)}; allowed: {', '.join(sets)}"
         )
 

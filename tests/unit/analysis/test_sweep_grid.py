@@ -64,16 +64,20 @@ def test_product_order_and_duplicates() -> None:
         grid_points([parse_grid("a.b=1"), parse_grid("a.b=2")])
 
 
+PAIR = ["ii", "backstepping"]  # the thesis-tuned variants of ch5-nominal
+SEED = {"sim.seed": 10}
+
+
 def test_plan_numbers_runs_and_seeds() -> None:
-    plan = plan_sweep("ch5-nominal", ["inner.mu=6,8"], seeds=3, overrides={"sim.seed": 10}, chunk_size=4)
+    plan = plan_sweep("ch5-nominal", ["inner.mu=6,8"], seeds=3, variants=PAIR, overrides=SEED, chunk_size=4)
     assert len(plan.configs) == 2 * 2 * 3 and plan.n_chunks == 3
     assert [m["seed"] for m in plan.meta[:6]] == [10, 11, 12, 10, 11, 12]  # base_seed + 0..N-1 per point
     assert [m["variant"] for m in plan.meta] == ["ii"] * 6 + ["backstepping"] * 6
     assert all(not c.sim.keep_timeseries for c in plan.configs)
     assert plan.configs[3].inner.mu == [8.0] * 3
-    again = plan_sweep("ch5-nominal", ["inner.mu=6,8"], seeds=3, overrides={"sim.seed": 10}, chunk_size=4)
+    again = plan_sweep("ch5-nominal", ["inner.mu=6,8"], seeds=3, variants=PAIR, overrides=SEED, chunk_size=4)
     assert again.fingerprint == plan.fingerprint
-    other = plan_sweep("ch5-nominal", ["inner.mu=6,8"], seeds=2, overrides={"sim.seed": 10}, chunk_size=4)
+    other = plan_sweep("ch5-nominal", ["inner.mu=6,8"], seeds=2, variants=PAIR, overrides=SEED, chunk_size=4)
     assert other.fingerprint != plan.fingerprint
 
 

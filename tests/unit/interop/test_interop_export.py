@@ -19,6 +19,7 @@ from iicontrol.cli import main
 from iicontrol.errors import ConfigError
 from iicontrol.quadrotor import layout as L
 from iicontrol.quadrotor.params import PLANT_PARAM_NAMES
+from iicontrol.rundir import MARKER
 from iicontrol.sim.result import write_timeseries
 
 MATLAB_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,62}$")
@@ -36,7 +37,7 @@ def result():
 def read_back(path, fmt: str) -> dict[str, np.ndarray]:
     if fmt == "mat":
         data = scipy.io.loadmat(path)
-        return {k: v.ravel() for k, v in data.items() if not k.startswith("__")}
+        return {k: v.ravel() for k, v in data.items() if not k.startswith("__") and k not in ("units", "description")}
     frame = pd.read_parquet(path) if fmt == "parquet" else pd.read_csv(path)
     return {k: frame[k].to_numpy() for k in frame.columns}
 
@@ -49,7 +50,9 @@ def test_result_save_round_trips_every_column(result, tmp_path, fmt):
     assert {"t", "x", "phi", "tau_p", "x_hat", "d_p", "k_r_true", "z_phi"} <= set(back)
     for name, values in result.columns.items():  # CSV too: pandas writes round-trip float reprs
         np.testing.assert_array_equal(back[name], values, err_msg=name)
-    assert sorted(p.name for p in out.iterdir()) == ["config.toml", "metrics.json", f"timeseries.{fmt}"]
+    units = ["timeseries.units.csv"] if fmt == "csv" else []  # the columns' units beside a CSV file
+    written = sorted(p.name for p in out.iterdir() if p.name != MARKER)  # the marker says the folder is ours
+    assert written == sorted(["config.toml", "metrics.json", f"timeseries.{fmt}", *units])
 
 
 def test_mat_variables_are_columns_of_samples(result, tmp_path):

@@ -207,7 +207,8 @@ def test_plot_run_adds_estimate_figures(tmp_path: Path) -> None:
 def test_a_result_writes_data_and_the_caller_draws_its_figures(tmp_path: Path) -> None:
     result = make_run("ii")
     directory = result.save(tmp_path / "run", fmt="csv")
-    assert sorted(p.name for p in directory.iterdir()) == ["config.toml", "metrics.json", "timeseries.csv"]
+    names = {p.name for p in directory.iterdir()}
+    assert {"config.toml", "metrics.json", "timeseries.csv"} <= names and "figures" not in names
     draw_run_figures(result, directory / "figures")
     stems = ("path_3d", "euler_angles", "control_inputs")
     check_written(
@@ -243,6 +244,7 @@ def test_import_is_cheap() -> None:
     import subprocess
 
     code = "import iicontrol.plots, iicontrol.plots.sets, iicontrol.plots.runs, iicontrol.plots.maps, sys;"
+    code += "import iicontrol.plots.animation, iicontrol.plots.captions, iicontrol.plots.drilling;"
     code += "print(any(m.startswith(('matplotlib', 'pandas')) for m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

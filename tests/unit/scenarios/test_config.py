@@ -25,9 +25,12 @@ from iicontrol.sim.result import write_config_toml
             {"sim": {"duration": 2.0, "dt": 0.003}},
             r"^sim: duration 2\.0 must be a whole number of steps dt = 0\.003",
         ),
-        ({"inner": {"foo": 1}}, r"^inner\.foo: unknown key$"),
-        ({"simulation": {}}, r"^simulation: unknown key$"),
-        ({"uncertainty": {"k_r": {"amplitud": 0.5}}}, r"^uncertainty\.k_r\.amplitud: unknown key$"),
+        ({"inner": {"foo": 1}}, r"^inner\.foo: unknown key \(allowed keys of \[inner\]: controller, [^)]*\)$"),
+        ({"simulation": {}}, r"^simulation: unknown key \(allowed keys of the configuration: scenario, sim, "),
+        (
+            {"uncertainty": {"k_r": {"amplitud": 0.5}}},
+            r"^uncertainty\.k_r\.amplitud: unknown key .*\(did you mean 'uncertainty\.k_r\.amplitude'\?\)$",
+        ),
         (
             {"uncertainty": {"mass": {"amplitude": 0.5}}},
             r"^uncertainty: unknown plant parameter 'mass'; allowed: m, g",

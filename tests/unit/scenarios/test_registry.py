@@ -87,7 +87,7 @@ def test_a_section_of_another_runner_is_an_unknown_key(tmp_path: Path) -> None:
     path = tmp_path / "mixed.toml"
     path.write_text('[scenario]\nrunner = "uncertain"\n[stability_map]\nn_amplitudes = 3\n')
     scn = load_scenario(path)
-    with pytest.raises(ConfigError, match=r"^mixed/ii: stability_map: unknown key$"):
+    with pytest.raises(ConfigError, match=r"^mixed/ii: stability_map: unknown key .*of runner 'stability_map'"):
         scn.validate("ii")
     with pytest.raises(ConfigError, match=r"figures: unknown figure set 'x'"):
         scn.validate("ii", {"scenario.figures": "x"})

@@ -23,6 +23,9 @@ import numpy as np
 from ...errors import ConfigError
 from ...overrides import parse_value
 
+MAX_AXIS_POINTS = 200_000
+"""Most points of one ``start:stop:num`` axis (checked before the values are allocated)."""
+
 
 @dataclass(frozen=True)
 class GridAxis:
@@ -86,6 +89,8 @@ def parse_grid(text: str) -> GridAxis:
             raise ConfigError(f"--grid {text}: num must be an integer >= 1 (got {parts[2]!r})") from None
         if num < 1:
             raise ConfigError(f"--grid {text}: num must be an integer >= 1 (got {num})")
+        if num > MAX_AXIS_POINTS:
+            raise ConfigError(f"--grid {text}: num = {num} points; at most {MAX_AXIS_POINTS} on one axis")
         if len(parts) == 4:
             if start <= 0 or stop <= 0:
                 raise ConfigError(f"--grid {text}: a log grid needs start > 0 and stop > 0")

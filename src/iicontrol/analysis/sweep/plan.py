@@ -2,7 +2,9 @@
 
 Runs are numbered variant outermost, seed innermost; ``seeds = N`` runs every grid point
 with ``sim.seed = base_seed + 0 … N−1`` (``base_seed`` is the configured seed). The plan's
-fingerprint hashes its definition, so a sweep directory can be resumed only by the same sweep.
+fingerprint hashes its definition and the package version, so a sweep directory can be resumed
+only by the same sweep of the same iicontrol. A sweep of more than :data:`MAX_RUNS` runs is
+refused before anything is allocated.
 """
 
 from __future__ import annotations
@@ -18,9 +20,13 @@ from typing import Any
 from ...errors import ConfigError
 from ...quadrotor.config import QuadrotorConfig
 from ...scenarios.registry import load_scenario
+from ...version import __version__
 from .grid import GridAxis, column_value, grid_points, needs_text, parse_grid
 
 _VERSION = 1
+MAX_RUNS = 200_000
+"""Largest number of runs (variants × grid points × seeds) one sweep may plan: every run's validated
+configuration is held in memory (a few kB each); split a larger study into several sweeps."""
 
 
 @dataclass
@@ -36,7 +42,8 @@ class SweepPlan:
         chunk_size: Runs per chunk.
         configs: Validated configuration of every run.
         meta: Metadata row of every run (run, variant, controller, seed, grid values).
-        fingerprint: Hash of the definition (scenario content, variants, grid, seeds, chunking).
+        fingerprint: Hash of the definition (scenario content, variants, grid, seeds, chunking, version).
+        version: The iicontrol version that planned it (part of the fingerprint).
 
     """
 
@@ -49,6 +56,7 @@ class SweepPlan:
     configs: list[QuadrotorConfig] = field(repr=False)
     meta: list[dict[str, Any]] = field(repr=False)
     fingerprint: str = ""
+    version: str = __version__
 
     @property
     def n_chunks(self) -> int:
@@ -68,6 +76,23 @@ class SweepPlan:
             "overrides": self.overrides, "chunk_size": self.chunk_size, "runs": len(self.configs),
             "chunks": self.n_chunks,
         }  # fmt: skip
+
+
+def check_size(variants: int, axis_lengths: Sequence[int], seeds: int) -> int:
+    """Return the number of runs of a sweep; refused above :data:`MAX_RUNS` (before anything is allocated).
+
+    Raises:
+        ConfigError: Naming the size, its factors and the limit.
+
+    """
+    runs = variants * math.prod(axis_lengths) * seeds
+    if runs > MAX_RUNS:
+        factors = " × ".join(str(n) for n in [variants, *axis_lengths, seeds])
+        raise ConfigError(
+            f"--grid: the sweep has {runs} runs (variants × grid axes × seeds = {factors}); at most {MAX_RUNS} "
+            "allowed: split it into several sweeps or use fewer grid points or seeds"
+        )
+    return runs
 
 
 def plan_sweep(
@@ -101,6 +126,7 @@ def plan_sweep(
                 f"--variant: unknown variant {v!r} of {scn.name}; allowed: {', '.join(scn.variants)}"
             )
     axes = [g if isinstance(g, GridAxis) else parse_grid(g) for g in grid]
+    check_size(len(names), [len(a.values) for a in axes], seeds)
     points = grid_points(axes) if axes else [{}]
     user = dict(overrides or {})
     configs: list[QuadrotorConfig] = []
@@ -130,8 +156,8 @@ def plan_sweep(
                     }
                     | {k: column_value(v, text_axes[k]) for k, v in point.items()}
                 )
-    plan = SweepPlan(scn.name, names, axes, seeds, user, chunk_size, configs, meta)
-    ident = {"v": _VERSION, **plan.definition(), "base": scn.base,
+    plan = SweepPlan(scn.name, names, axes, seeds, user, chunk_size, configs, meta, version=__version__)
+    ident = {"v": _VERSION, "iicontrol": plan.version, **plan.definition(), "base": scn.base,
              "variant_tables": {v: scn.variants.get(v, {}) for v in names}}  # fmt: skip
     plan.fingerprint = hashlib.sha256(json.dumps(ident, sort_keys=True, default=str).encode()).hexdigest()
     return plan

@@ -6,10 +6,14 @@ Output directory::
     DIR/chunks/chunk-NNNNN.parquet   one file per finished chunk (written atomically)
     DIR/results.parquet     one row per run, written when every chunk has finished
 
-Resume: rerunning the same sweep into the same directory skips the chunks whose files
-exist; a directory holding a different sweep is refused. An interrupt (Ctrl-C) keeps
-every finished chunk. A chunk that raises is reported after the others have run
-(:class:`SweepError`) and is retried by the next run.
+Resume: rerunning the same sweep (same definition and package version: the plan's
+fingerprint) into the same directory skips the chunks whose files check out: readable
+Parquet written for this fingerprint, with exactly the chunk's run ids in order and its
+columns; any other chunk file is recomputed. A directory holding a different sweep, or a
+folder iicontrol did not write, is refused; one sweep at a time writes a directory (a
+second is refused, docs/run-directories.md). An interrupt (Ctrl-C) keeps every finished
+chunk. A chunk that raises is reported after the others have run (:class:`SweepError`)
+and is retried by the next run. Temporaries of killed sweeps are removed by the next one.
 """
 
 from __future__ import annotations
@@ -23,8 +27,9 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import ConfigError, SimulationError
-from ...io import atomic_write_path, ensure_writable_parent, write_json
+from ... import rundir
+from ...errors import ConfigError, OutputError, SimulationError
+from ...io import atomic_write_path, os_reason, write_json
 from .chunk import normalise, run_chunk
 from .executors import ChunkFunction, SweepProgress, run_dask, run_local
 from .grid import GridAxis
@@ -34,6 +39,8 @@ EXECUTORS = ("local", "dask")
 MANIFEST = "sweep.json"
 RESULTS = "results.parquet"
 CHUNKS = "chunks"
+FINGERPRINT_KEY = b"iicontrol.sweep"
+"""Parquet schema-metadata key of a chunk file: the fingerprint of the sweep that wrote it."""
 
 
 class SweepError(SimulationError):
@@ -97,36 +104,75 @@ class SweepOutcome:
         }
 
 
-def _prepare_directory(out: Path, plan: SweepPlan) -> set[int]:
-    """Create or check ``out``; return the indices of chunks already finished there."""
+def _prepare_directory(out: Path, plan: SweepPlan, force: bool = False) -> set[int]:
+    """Check ``out`` (held by :func:`~iicontrol.rundir.claim_directory`); return the chunks finished there.
+
+    With ``force`` a different sweep's files there (manifest, chunks, table) are deleted first; files the
+    program did not write are never touched.
+    """
     out = Path(out)
-    ensure_writable_parent(out / MANIFEST)
     manifest = out / MANIFEST
+    if force and manifest.exists() and (rundir.read_json(manifest) or {}).get("fingerprint") != plan.fingerprint:
+        for rel in sorted(rundir.pattern_files(out, "sweep")):
+            (out / rel).unlink()
     if manifest.exists():
         try:
-            old = json.loads(manifest.read_text())
+            old = json.loads(manifest.read_text(encoding="utf-8"))
+            if not isinstance(old, dict):
+                raise ValueError("not a JSON object")
         except (OSError, ValueError) as exc:
             raise ConfigError(f"--out: {manifest} is unreadable ({exc}); choose another directory") from None
         if old.get("fingerprint") != plan.fingerprint:
             raise ConfigError(
                 f"--out: {out} holds a different sweep (scenario {old.get('scenario')!r}, "
-                f"{old.get('runs')} runs, chunk size {old.get('chunk_size')}); use another --out or delete it"
+                f"{old.get('runs')} runs, chunk size {old.get('chunk_size')}, iicontrol {old.get('iicontrol', 'older')}"
+                "); --force replaces it, or use another --out"
             )
-    elif out.exists() and any(out.iterdir()):
-        raise ConfigError(f"--out: {out} exists and is not a sweep directory; use another --out")
     (out / CHUNKS).mkdir(parents=True, exist_ok=True)
+    rundir.remove_stale_inside(out)
+    rundir.remove_stale_inside(out / CHUNKS)
     if not manifest.exists():
-        write_json(manifest, {"fingerprint": plan.fingerprint, "status": "running", **plan.definition()})
-    done = set()
-    for k in range(plan.n_chunks):
-        if (out / CHUNKS / f"chunk-{k:05d}.parquet").is_file():
-            done.add(k)
-    return done
+        write_json(manifest, _manifest(plan, "running"))
+    return {k for k in range(plan.n_chunks) if chunk_problem(out, plan, k) is None}
 
 
-def _write_chunk(out: Path, k: int, table) -> None:
-    with atomic_write_path(Path(out) / CHUNKS / f"chunk-{k:05d}.parquet") as tmp:
-        table.to_parquet(tmp, index=False)
+def _manifest(plan: SweepPlan, status: str, **extra: Any) -> dict[str, Any]:
+    return {"fingerprint": plan.fingerprint, "status": status, "iicontrol": plan.version, **plan.definition(), **extra}
+
+
+def chunk_path(out: Path, k: int) -> Path:
+    """File of chunk ``k`` in sweep directory ``out``."""
+    return Path(out) / CHUNKS / f"chunk-{k:05d}.parquet"
+
+
+def chunk_problem(out: Path, plan: SweepPlan, k: int) -> str | None:
+    """Why chunk ``k``'s file cannot be reused (None: it can): missing, unreadable, of another sweep, wrong runs."""
+    import pyarrow.parquet as pq
+
+    path = chunk_path(out, k)
+    if not path.is_file():
+        return "missing"
+    try:
+        table = pq.read_table(path)
+    except (OSError, ValueError) as exc:
+        return f"unreadable ({exc})"
+    written_for = (table.schema.metadata or {}).get(FINGERPRINT_KEY, b"").decode(errors="replace")
+    if written_for != plan.fingerprint:
+        return "written for another sweep"
+    expected = [m["run"] for m in plan.chunk(k)[1]]
+    if "run" not in table.column_names or table.column("run").to_pylist() != expected:
+        return f"holds other runs than {expected[0]}..{expected[-1]}"
+    return None
+
+
+def _write_chunk(out: Path, k: int, table, fingerprint: str) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    data = pa.Table.from_pandas(table, preserve_index=False)
+    data = data.replace_schema_metadata({**(data.schema.metadata or {}), FINGERPRINT_KEY: fingerprint.encode()})
+    with atomic_write_path(chunk_path(out, k)) as tmp:
+        pq.write_table(data, tmp)
 
 
 def run_sweep(
@@ -144,6 +190,7 @@ def run_sweep(
     progress: bool = False,
     on_chunk: Callable[[int, Any], None] | None = None,
     chunk_function: ChunkFunction | None = None,
+    force: bool = False,
 ) -> SweepOutcome:
     """Run a sweep and return its table; resumable when ``out`` is given.
 
@@ -163,6 +210,7 @@ def run_sweep(
         chunk_function: Simulates one chunk, ``chunk_function(k, configs, meta, *, numba_threads=None)``
             -> table (default :func:`~iicontrol.analysis.sweep.chunk.run_chunk`; with ``dask`` it must
             be picklable).
+        force: Start over in a directory that holds a different sweep (its chunks are deleted).
 
     Raises:
         ConfigError: On bad input (before anything runs).
@@ -170,8 +218,6 @@ def run_sweep(
         SweepInterrupted: On Ctrl-C (finished chunks are kept).
 
     """
-    import pandas as pd
-
     if executor not in EXECUTORS:
         raise ConfigError(f"--executor: unknown executor {executor!r}; allowed: {', '.join(EXECUTORS)}")
     if scheduler is not None and executor != "dask":
@@ -182,8 +228,24 @@ def run_sweep(
     plan = plan_sweep(
         scenario, grid, seeds=seeds, variants=variants, overrides=overrides, chunk_size=chunk_size
     )
-    out_path = Path(out) if out is not None else None
-    done = _prepare_directory(out_path, plan) if out_path is not None else set()
+    if out is None:
+        return _run(plan, None, set(), executor, scheduler, workers, progress, on_chunk, simulate_chunk)
+    with rundir.claim_directory(out, "sweep"):
+        out_path = Path(out)
+        try:
+            done = _prepare_directory(out_path, plan, force)
+            return _run(plan, out_path, done, executor, scheduler, workers, progress, on_chunk, simulate_chunk)
+        except OSError as exc:
+            raise OutputError(f"--out: cannot write {out_path}: {os_reason(exc)}") from exc
+
+
+def _run(
+    plan: SweepPlan, out_path: Path | None, done: set[int], executor: str, scheduler: str | None,
+    workers: int | None, progress: bool, on_chunk: Callable[[int, Any], None] | None, simulate_chunk: ChunkFunction,
+) -> SweepOutcome:  # fmt: skip
+    """Run the pending chunks of ``plan`` and assemble the table (``out_path`` held by the caller)."""
+    import pandas as pd
+
     tables: dict[int, Any] = {}
     pending = [k for k in range(plan.n_chunks) if k not in done]
     failures: dict[int, str] = {}
@@ -196,7 +258,7 @@ def run_sweep(
     def store(k: int, table) -> None:
         nonlocal steps
         if out_path is not None:
-            _write_chunk(out_path, k, table)
+            _write_chunk(out_path, k, table, plan.fingerprint)
         tables[k] = table
         ran.append(k)
         steps += int(np.rint(table["t_end"].to_numpy(float) / dts[k]).sum())
@@ -221,7 +283,7 @@ def run_sweep(
                if out_path is not None else "rerun to retry")
         )  # fmt: skip
     for k in sorted(done):
-        tables[k] = pd.read_parquet(out_path / CHUNKS / f"chunk-{k:05d}.parquet")
+        tables[k] = pd.read_parquet(chunk_path(out_path, k))
     # Round-trip through Parquet so that in-memory and on-disk tables are the same data.
     table = normalise(pd.concat([tables[k] for k in range(plan.n_chunks)], ignore_index=True))
     table = table.sort_values("run", kind="stable").reset_index(drop=True)
@@ -229,6 +291,5 @@ def run_sweep(
     if out_path is not None:
         with atomic_write_path(out_path / RESULTS) as tmp:
             table.to_parquet(tmp, index=False)
-        write_json(out_path / MANIFEST, {"fingerprint": plan.fingerprint, "status": "complete",
-                                         **plan.definition(), "last_run": outcome.summary()})  # fmt: skip
+        write_json(out_path / MANIFEST, _manifest(plan, "complete", last_run=outcome.summary()))
     return outcome
