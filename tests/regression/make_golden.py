@@ -91,6 +91,14 @@ RUNNER_ENTRIES: tuple[tuple[str, str, str, dict[str, Any]], ...] = (
     ("ch5-offset", "ii", "quaternion", {"plant.attitude": "quaternion"}),
     ("ch5-offset", "backstepping", "physical-omega-sign", {"plant.omega_sign": "physical"}),
     ("ch5-nominal", "ii", "save-every-7", {"sim.save_every": 7}),
+    # the wind kinds that no shipped file selects (ch5-wind-gusts selects dryden)
+    ("ch5-nominal", "ii", "wind-constant", {"wind.kind": "constant", "wind.velocity": [1.0, -0.5, 0.2]}),
+    (
+        "ch5-nominal",
+        "backstepping",
+        "wind-sine",
+        {"wind.kind": "sine", "wind.amplitude": [0.8, 0.4, 0.2], "wind.frequency": [2.0, 3.0, 5.0]},
+    ),
     # exit statuses other than the rotor-force limit: position-error and pitch limits below what the
     # nominal and offset runs reach (pos_err_max 0.148 m; the offset run starts at 0.2 rad = 11.46 deg)
     ("ch5-nominal", "backstepping", "position-limit", {"limits.position_error": 0.12}),

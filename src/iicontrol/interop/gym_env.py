@@ -2,10 +2,11 @@
 
 The plant is the engine's (docs/model.md, Quadrotor plant: (4.10), (4.14), corrected J2 of (4.5),
 mixer (4.15) with ``d_y = c_d/k``) in its Euler form, with the true, possibly time-varying
-parameters of the config's ``[uncertainty.<param>]`` tables and the disturbance d(t) of
-``[disturbance]`` (5.45). The agent's action replaces the outer loop (and, in torque mode, the
-inner loop too); every other stage is the compiled engine's own: the signals of
-:mod:`~iicontrol.quadrotor.uncertainty`, the tracking differentiator (5.31), the ``ii`` inner loop,
+parameters of the config's ``[uncertainty.<param>]`` tables, the disturbance d(t) of
+``[disturbance]`` (5.45) and the wind of ``[wind]`` (docs/model.md, Wind). The agent's action
+replaces the outer loop (and, in torque mode, the inner loop too); every other stage is the
+compiled engine's own: the signals of :mod:`~iicontrol.quadrotor.uncertainty` and
+:mod:`~iicontrol.quadrotor.wind`, the tracking differentiator (5.31), the ``ii`` inner loop,
 the Ω fixed point, inverse mixer and rotor clipping of :mod:`~iicontrol.quadrotor.actuation`, the
 plant right-hand side :func:`~iicontrol.quadrotor.model.plant_rates`, the Runge-Kutta stages of
 :mod:`iicontrol.sim.rk` and the exit rules of :mod:`~iicontrol.quadrotor.limits`. Each
@@ -43,7 +44,7 @@ with ``info["diverged_reason"]``. Truncation after ``duration`` seconds (default
 Reset: ``initial.*`` of the config plus uniform offsets in ``±initial_position_range`` (m) and
 ``±initial_attitude_range`` (rad) drawn from ``np_random``, so ``reset(seed=s)`` is reproducible;
 ``options={"state": x12}`` starts from a given state instead. The random-signal seed of the
-episode (disturbance, Gaussian parameter processes) is drawn from ``np_random`` as well.
+episode (disturbance, Gaussian parameter processes, turbulence) is drawn from ``np_random`` as well.
 
 Gymnasium >= 1.0 no longer loads the ``gymnasium.envs`` entry point by itself: import this module
 (``import iicontrol.interop.gym_env``) or use ``gymnasium.make("iicontrol.interop.gym_env:
@@ -68,7 +69,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the opti
 
 from ..errors import ConfigError
 from ..quadrotor.actuation import apply_command, omega_fixed_point, rotor_command
-from ..quadrotor.closed_loop import LoopInputs, LoopWork, element_knots
+from ..quadrotor.closed_loop import LoopInputs, LoopWork, element_knots, element_wind_knots
 from ..quadrotor.controllers import ii
 from ..quadrotor.controllers.registry import controller_row
 from ..quadrotor.differentiator import DIFFERENTIATOR, differentiator_acceleration
@@ -79,6 +80,7 @@ from ..quadrotor.model import PLANT, X, euler_trig, plant_rates, thrust_axis_tri
 from ..quadrotor.params import N_PLANT
 from ..quadrotor.references import reference_at
 from ..quadrotor.uncertainty import disturbance, true_parameters
+from ..quadrotor.wind import wind_velocity
 from ..sim.blocks import index
 from ..sim.rk import combine, stage_state
 from ..sim.status import ExitStatus
@@ -127,6 +129,7 @@ def env_rates(t, t_held, s, cmd, mode, yaw_rate, inp, work, ds, forces):
     sign = prm[P.plant + PLANT_P.omega_sign]
     true_parameters(t, prm[P.plant :], prm[P.uncertainty :], opt[O.uncertainty_kind :], inp.knots, work.ptrue)
     d = disturbance(t_held, prm[P.disturbance :], opt[O.disturbance], opt[O.seed])
+    wind = wind_velocity(t, prm[P.wind :], opt[O.wind], inp.wind)
     xp = s[E.plant :]
     eta = (xp[X.att0], xp[X.att1], xp[X.att2])
     trig = euler_trig(eta[0], eta[1], eta[2])
@@ -153,7 +156,8 @@ def env_rates(t, t_held, s, cmd, mode, yaw_rate, inp, work, ds, forces):
         forces[i] = f_cmd[i]
     f = apply_command(nom, work.hold, thrust, tau, f_cmd, False)[3]
     plant_rates(
-        xp, trig, thrust_axis_trig(trig), f[0], f[1], f[2], f[3], work.ptrue, sign, d, False, False, ds[E.plant :]
+        xp, trig, thrust_axis_trig(trig), f[0], f[1], f[2], f[3], work.ptrue, sign, d, wind, False, False,
+        ds[E.plant :],
     )
 
 
@@ -187,7 +191,7 @@ def step_status(t, s, forces, inp, bounds):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def env_advance(
-    t0, s, cmd, mode, yaw_rate, prm, opt, knots, table, half_dt, dt, n, A, bw, cc, bounds, forces, k, xs, scratch
+    t0, s, cmd, mode, yaw_rate, prm, opt, knots, wind, table, half_dt, dt, n, A, bw, cc, bounds, forces, k, xs, scratch
 ):  # fmt: skip
     """Advance the state ``s`` in place by up to ``n`` fixed steps of ``dt`` with the action held.
 
@@ -203,6 +207,7 @@ def env_advance(
         prm: Parameter vector (layout :data:`~iicontrol.quadrotor.layout.P`).
         opt: Integer options (layout :data:`~iicontrol.quadrotor.layout.O`).
         knots: The episode's Gaussian-process knots, shape (N_PLANT, n, 2).
+        wind: The episode's wind-filter knots (:func:`~iicontrol.quadrotor.wind.wind_knots`), shape (n, 8).
         table: Reference table (unused by the built-in references), shape (m, 10).
         half_dt: Half the step, s.
         dt: Step, s.
@@ -220,7 +225,7 @@ def env_advance(
         ``(steps taken, exit status code)``; the state is kept at the step where the run diverged.
 
     """
-    inp = LoopInputs(prm, opt, knots, table, half_dt)
+    inp = LoopInputs(prm, opt, knots, table, half_dt, wind)
     work = LoopWork(scratch[4:9], scratch[9:])  # the hold is never active: the agent's command is the control
     stage_forces = scratch[0:4]
     ns = bw.shape[0]
@@ -371,6 +376,7 @@ class QuadrotorTrackEnv(gymnasium.Env):
         self._sigma = (sen.position_sigma, sen.attitude_sigma, sen.body_rate_sigma)
         self._state = np.zeros(N_STATE)
         self._knots = np.zeros((N_PLANT, 2, 2))
+        self._wind = np.zeros((1, 8))
         self._forces = np.zeros(4)
         self._frame = 0
         self._done = True
@@ -465,6 +471,7 @@ class QuadrotorTrackEnv(gymnasium.Env):
         self._state = s
         self._opt[O.seed] = int(rng.integers(0, 2**31 - 1))
         self._knots = element_knots(self._prm, self._opt)  # the episode's Gaussian-process knots
+        self._wind = element_wind_knots(self._prm, self._opt)  # and wind-filter knots
         self._forces = np.full(4, self._weight / 4.0)
         self._frame = 0
         self._done = False
@@ -480,7 +487,7 @@ class QuadrotorTrackEnv(gymnasium.Env):
         A, bw, cc = self._tableau
         steps, code = env_advance(
             self.t, self._state, command, _MODES[self.mode], _YAW[self.yaw], self._prm, self._opt, self._knots,
-            self._table, 0.5 * self.dt, self.dt, self.frame_skip, A, bw, cc, self._bounds, self._forces,
+            self._wind, self._table, 0.5 * self.dt, self.dt, self.frame_skip, A, bw, cc, self._bounds, self._forces,
             *self._scratch,
         )  # fmt: skip
         t0 = self.t

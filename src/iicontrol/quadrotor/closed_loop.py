@@ -10,7 +10,7 @@
 :func:`closed_loop_rhs` evaluates the joint state derivative of plant, tracking
 differentiator, inner-loop controller and observer as a sequence of stages:
 
-1. :func:`before_inner`: signals (true parameters, disturbance), measurement, observer
+1. :func:`before_inner`: signals (true parameters, disturbance, wind), measurement, observer
    output, outer loop, attitude reference and differentiator, thrust (:class:`Pre`);
 2. the inner loop of the registry row selected by ``opt[O.controller]``
    (:func:`~iicontrol.quadrotor.controllers.registry.inner_output`);
@@ -51,6 +51,7 @@ from .references import AttitudeReferenceKind, analytic_attitude, reference_at
 from .sensor import LS as SENSOR_P
 from .sensor import measure
 from .uncertainty import disturbance, true_parameters, uncertainty_knots
+from .wind import wind_knots, wind_velocity
 
 Vec3 = tuple[float, float, float]
 
@@ -64,6 +65,7 @@ class LoopInputs(NamedTuple):
         knots: Gaussian-process knots of the uncertain parameters, shape (N_PLANT, n, 2).
         table: Tabulated position reference on the half-step grid, shape (n, 10).
         half_dt: Half the step, s (the table's spacing).
+        wind: Dryden filter knots of the wind (:func:`~iicontrol.quadrotor.wind.wind_knots`), shape (n, 8).
 
     """
 
@@ -72,6 +74,7 @@ class LoopInputs(NamedTuple):
     knots: np.ndarray
     table: np.ndarray
     half_dt: float
+    wind: np.ndarray
 
 
 class LoopWork(NamedTuple):
@@ -107,6 +110,7 @@ class Pre(NamedTuple):
         axis_plant: Thrust axis of the true attitude (η2d for the ideal inner loop).
         thrust: Commanded thrust u_T of (5.43), N (float).
         d: Angular-acceleration disturbance d(t) of (5.45), rad/s².
+        wind: Wind velocity w(t) in the world frame, m/s (docs/model.md, Wind).
 
     """
 
@@ -126,12 +130,13 @@ class Pre(NamedTuple):
     axis_plant: Vec3
     thrust: float
     d: Vec3
+    wind: Vec3
 
 
 def make_inputs(prm: np.ndarray, opt: np.ndarray, half_dt: float, table: np.ndarray | None = None) -> LoopInputs:
     """Loop inputs of one element: its knots drawn from ``prm``/``opt``, the tabulated reference or none."""
     tab = np.zeros((1, 10)) if table is None else np.ascontiguousarray(table, dtype=np.float64)
-    return LoopInputs(prm, opt, element_knots(prm, opt), tab, float(half_dt))
+    return LoopInputs(prm, opt, element_knots(prm, opt), tab, float(half_dt), element_wind_knots(prm, opt))
 
 
 def make_work() -> LoopWork:
@@ -142,6 +147,11 @@ def make_work() -> LoopWork:
 def element_knots(prm: np.ndarray, opt: np.ndarray) -> np.ndarray:
     """Knots of the element's Gaussian parameter processes over ``[0, duration]`` (as the kernel draws them)."""
     return uncertainty_knots(prm[P.uncertainty :], opt[O.uncertainty_kind :], opt[O.seed], prm[P.run + LL.duration])
+
+
+def element_wind_knots(prm: np.ndarray, opt: np.ndarray) -> np.ndarray:
+    """Knots of the element's Dryden wind filters over ``[0, duration]`` (as the kernel draws them)."""
+    return wind_knots(prm[P.wind :], opt[O.wind], opt[O.seed], prm[P.run + LL.duration])
 
 
 # --------------------------------------------------------------------------- stage 1: before the inner loop
@@ -189,6 +199,7 @@ def before_inner(t, t_held, x, inp, work, exact):
     kinds = block_view(opt, O.uncertainty_kind)
     true_parameters(t, block_view(prm, P.plant), block_view(prm, P.uncertainty), kinds, inp.knots, work.ptrue)
     d = disturbance(t_held, block_view(prm, P.disturbance), opt[O.disturbance], seed)
+    wind = wind_velocity(t, block_view(prm, P.wind), opt[O.wind], inp.wind)
 
     # plant state and measurements
     pos = (x[POS], x[POS + 1], x[POS + 2])
@@ -243,7 +254,7 @@ def before_inner(t, t_held, x, inp, work, exact):
         thrust = ap[ATT_REF_P.att_thrust]
     att = AttitudeInputs(trig_m, eta_m, nu_m, eta_d, rate_d, acc_att_d, X1, X2, X2dot)
     u = (u0, u1, u2)
-    return Pre(pos, vel, eta, trig, nu, y, att, y_hat, v_hat, pos_d, vel_d, u, axis_cmd, axis_plant, thrust, d)
+    return Pre(pos, vel, eta, trig, nu, y, att, y_hat, v_hat, pos_d, vel_d, u, axis_cmd, axis_plant, thrust, d, wind)
 
 
 # --------------------------------------------------------------------------- stages 3-4: after the inner loop
@@ -296,8 +307,8 @@ def after_inner(x, inp, work, pre, act, exact, dx):
     quat = opt[O.attitude_model] == AttitudeModel.QUATERNION
     sign = prm[P.plant + PLANT_P.omega_sign]
     wrench = plant_rates(
-        block_view(x, S.PLANT), pre.trig, pre.axis_plant, f[0], f[1], f[2], f[3], work.ptrue, sign, pre.d, quat, exact,
-        block_view(dx, S.PLANT),
+        block_view(x, S.PLANT), pre.trig, pre.axis_plant, f[0], f[1], f[2], f[3], work.ptrue, sign, pre.d, pre.wind,
+        quat, exact, block_view(dx, S.PLANT),
     )  # fmt: skip
     for a in range(3):
         dx[S.TD + a] = pre.att.X2[a]
@@ -357,6 +368,7 @@ def log_row(t, x, work, pre, act, wrench, exact, log):
         log[C.vx_hat + a] = pre.v_hat[a]
         log[C.x_meas + a] = pre.y[a]
         log[C.d_p + a] = pre.d[a]
+        log[C.wind_x + a] = pre.wind[a]
     tp, tq, tr, thrust_applied, omega_p = wrench
     log[C.thrust] = thrust_applied
     log[C.tau_p] = tp

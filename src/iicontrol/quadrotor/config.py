@@ -20,6 +20,7 @@ from ..overrides import format_validation_error
 from ..sim.blocks import Param
 from .controllers.registry import controller_names, gain_records
 from .params import PLANT_PARAM_NAMES, QuadrotorParams
+from .wind import KNOT_WIDTH, LOW_ALTITUDE_RANGE, dryden_scales, knot_count
 
 
 def _vec3(value: Any) -> list[float]:
@@ -277,6 +278,48 @@ class DisturbanceSection(Section):
         return v
 
 
+class WindSection(Section):
+    """``[wind]``: wind velocity acting through the translational drag (docs/model.md, Wind), m/s, world frame.
+
+    ``velocity`` is the mean wind of every kind; ``sine`` adds ``amplitude sin(frequency t + phase)``
+    per axis; ``dryden`` adds MIL-F-8785C low-altitude turbulence generated at ``mean_speed`` and
+    ``altitude``, with intensities from ``speed_6m``.
+    """
+
+    kind: Literal["none", "constant", "sine", "dryden"] = "none"
+    velocity: Vec3 = Field([0.0, 0.0, 0.0], description="mean wind W̄, m/s")
+    amplitude: Vec3 = Field([0.0, 0.0, 0.0], description="sine: amplitude per axis, m/s")
+    frequency: Vec3 = Field([0.0, 0.0, 0.0], description="sine: angular frequency per axis, rad/s")
+    phase: Vec3 = Field([0.0, 0.0, 0.0], description="sine: phase per axis, rad")
+    mean_speed: float = Field(
+        5.0, gt=0, description="dryden: V, speed through the frozen turbulence (the mean wind speed in hover), m/s"
+    )
+    altitude: float = Field(
+        10.0, ge=LOW_ALTITUDE_RANGE[0], le=LOW_ALTITUDE_RANGE[1], description="dryden: h (10 ft to 1000 ft), m"
+    )
+    speed_6m: float = Field(5.0, ge=0, description="dryden: W20, wind speed at 6.096 m (20 ft), m/s")
+    sample_interval: float = Field(0.01, gt=0, description="dryden: hold interval of the white noise, s")
+
+    @model_validator(mode="after")
+    def _hold_short(self):
+        if self.kind != "dryden":
+            return self
+        _length_u, length_w, _sigma_u, _sigma_w = dryden_scales(self.altitude, self.speed_6m)
+        longest = MAX_HOLD_FRACTION * length_w / self.mean_speed  # L_w <= L_u: the w filter is the fastest
+        if self.sample_interval > longest:
+            raise ValueError(
+                f"sample_interval must be <= {MAX_HOLD_FRACTION} L_w/V = {longest:.4g} s at altitude "
+                f"{self.altitude} m and mean_speed {self.mean_speed} m/s (got {self.sample_interval})"
+            )
+        return self
+
+
+#: Largest Δ·V/L of the Dryden filters' held white noise (docs/model.md, Wind).
+MAX_HOLD_FRACTION = 0.1
+#: Largest Dryden knot table one element may allocate, bytes.
+MAX_WIND_KNOT_BYTES = 2**30
+
+
 class LimitsSection(Section):
     """``[limits]``: divergence rules of docs/model.md, Exit status."""
 
@@ -299,6 +342,7 @@ class QuadrotorConfig(Section):
     sensor: SensorSection = SensorSection()
     uncertainty: dict[str, UncertaintyEntry] = {}
     disturbance: DisturbanceSection = DisturbanceSection()
+    wind: WindSection = WindSection()
     limits: LimitsSection = LimitsSection()
 
     @field_validator("uncertainty")
@@ -308,6 +352,18 @@ class QuadrotorConfig(Section):
             if name not in PLANT_PARAM_NAMES:
                 raise ValueError(f"unknown plant parameter {name!r}; allowed: {', '.join(PLANT_PARAM_NAMES)}")
         return v
+
+    @model_validator(mode="after")
+    def _wind_knots(self):
+        if self.wind.kind == "dryden":
+            need = knot_count(self.sim.duration, self.wind.sample_interval) * KNOT_WIDTH * 8
+            if need > MAX_WIND_KNOT_BYTES:
+                raise ValueError(
+                    f"wind.sample_interval: {self.wind.sample_interval} s over sim.duration {self.sim.duration} s "
+                    f"needs {need / 2**30:.1f} GiB of turbulence knots (limit {MAX_WIND_KNOT_BYTES / 2**30:.0f} GiB); "
+                    "raise wind.sample_interval or shorten the run"
+                )
+        return self
 
     def to_dict(self) -> dict[str, Any]:
         """Plain, TOML-serialisable resolved configuration (aliases used)."""

@@ -43,6 +43,7 @@ from .model import AttitudeModel
 from .observers import LB, ObserverKind
 from .params import N_PLANT
 from .uncertainty import uncertainty_knots
+from .wind import wind_knots
 
 
 @njit(cache=True, error_model="numpy")
@@ -203,7 +204,8 @@ def run_element(x0, prm, opt, table, half_dt, dt, n_steps, A, bw, cc, sampled, s
     prev = np.zeros(8)
     up, kinds = block_view(prm, P.uncertainty), block_view(opt, O.uncertainty_kind)
     knots = uncertainty_knots(up, kinds, opt[O.seed], prm[P.run + LL.duration])
-    inp = LoopInputs(prm, opt, knots, table, half_dt)
+    wind = wind_knots(block_view(prm, P.wind), opt[O.wind], opt[O.seed], prm[P.run + LL.duration])
+    inp = LoopInputs(prm, opt, knots, table, half_dt, wind)
     for i in range(METRIC_SIZE):
         met[i] = 0.0
     met[M.rotor_force_min] = np.inf

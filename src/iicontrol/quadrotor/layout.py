@@ -32,6 +32,7 @@ from .position import OUTER
 from .references import ATTITUDE_REFERENCE, REFERENCE
 from .sensor import SENSOR
 from .uncertainty import DISTURBANCE, UNCERTAINTY
+from .wind import WIND
 
 #: Every block of the closed loop, in layout order.
 BLOCKS: tuple[Block, ...] = (
@@ -45,6 +46,7 @@ BLOCKS: tuple[Block, ...] = (
     ACTUATION,
     SENSOR,
     DISTURBANCE,
+    WIND,
     UNCERTAINTY,
     NOMINAL,
     RUN,

@@ -4,7 +4,7 @@ Equations (corrected as in docs/errata.md, chapter 4)::
 
     J1(η2) = Rz(ψ) Ry(θ) Rx(φ)                                  (4.3)
     J2(η2) = [[1, sφ tθ, cφ tθ], [0, cφ, −sφ], [0, sφ/cθ, cφ/cθ]]   (4.5), entry (3,2) corrected
-    η̈1 = −g e3 + J1(η2) e3 u_T/m − (k_t/m) η̇1                   (4.10)
+    η̈1 = −g e3 + J1(η2) e3 u_T/m − (k_t/m) (η̇1 − w)             (4.10), w: wind (docs/model.md, Wind)
     η̇2 = J2(η2) ν2
     ν̇2 = I_M⁻¹(−ν2 × I_M ν2 − I_R (ν2 × e3) Ω − k_r ν2 + τ) + d(t)  (4.14)
     [τ; u_T] = M f,  M = [[0,l,0,−l],[l,0,−l,0],[d_y,−d_y,d_y,−d_y],[1,1,1,1]]  (4.15), d_y = c_d/k
@@ -278,7 +278,10 @@ def torque_compensation(p, q, r, Omega, I_x, I_y, I_z, I_R, k_r):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def translational_acceleration(vx, vy, vz, ax_b, ay_b, az_b, thrust, m, g, k_t):
-    """η̈1 = −g e3 + (J1 e3) u_T/m − (k_t/m) η̇1 of (4.10); (ax_b, ay_b, az_b) = J1 e3."""
+    """η̈1 = −g e3 + (J1 e3) u_T/m − (k_t/m) v of (4.10); (ax_b, ay_b, az_b) = J1 e3.
+
+    ``v = (vx, vy, vz)`` is the velocity relative to the air, η̇1 − w (docs/model.md, Wind).
+    """
     s = thrust / m
     kappa = k_t / m
     return (ax_b * s - kappa * vx, ay_b * s - kappa * vy, az_b * s - g - kappa * vz)
@@ -322,7 +325,7 @@ def quaternion_derivative(w, x, y, z, p, q, r):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def plant_rates(xp, trig, axis, f1, f2, f3, f4, ptrue, sign, d, quaternion, frozen, dxp):
+def plant_rates(xp, trig, axis, f1, f2, f3, f4, ptrue, sign, d, wind, quaternion, frozen, dxp):
     """Evaluate the plant right-hand side (docs/model.md, Quadrotor plant): (4.10), (4.14), (4.15).
 
     The one copy of the rigid-body equations: the compiled closed loop, the numpy reference
@@ -340,6 +343,8 @@ def plant_rates(xp, trig, axis, f1, f2, f3, f4, ptrue, sign, d, quaternion, froz
         ptrue: True plant parameters (:data:`~iicontrol.quadrotor.params.PI` order), shape (N_PLANT,).
         sign: Ω sign convention, +1 thesis, −1 physical.
         d: Angular-acceleration disturbance d(t) of (5.45), rad/s², 3-tuple.
+        wind: Wind velocity w(t) in the world frame, m/s, 3-tuple: the drag acts on η̇1 − w
+            (docs/model.md, Wind).
         quaternion: Whether the attitude block holds a quaternion.
         frozen: Hold attitude and body rates (the ideal inner loop, η2 := η2d).
         dxp: Output derivative, shape (>= 13,).
@@ -352,7 +357,8 @@ def plant_rates(xp, trig, axis, f1, f2, f3, f4, ptrue, sign, d, quaternion, froz
     omega = net_rotor_speed(f1, f2, f3, f4, ptrue[PI.k], sign)
     vx, vy, vz = xp[X.vx], xp[X.vy], xp[X.vz]
     m, g, k_t = ptrue[PI.m], ptrue[PI.g], ptrue[PI.k_t]
-    acc = translational_acceleration(vx, vy, vz, axis[0], axis[1], axis[2], thrust, m, g, k_t)
+    ax, ay, az = axis
+    acc = translational_acceleration(vx - wind[0], vy - wind[1], vz - wind[2], ax, ay, az, thrust, m, g, k_t)
     dxp[X.x], dxp[X.y], dxp[X.z] = vx, vy, vz
     dxp[X.vx], dxp[X.vy], dxp[X.vz] = acc
     if frozen:
@@ -374,7 +380,9 @@ def plant_rates(xp, trig, axis, f1, f2, f3, f4, ptrue, sign, d, quaternion, froz
     return tp, tq, tr, thrust, omega
 
 
-def plant_derivative(state, forces, params, omega_sign: float = 1.0, disturbance=(0.0, 0.0, 0.0)):
+def plant_derivative(
+    state, forces, params, omega_sign: float = 1.0, disturbance=(0.0, 0.0, 0.0), wind=(0.0, 0.0, 0.0)
+):
     """12-state Euler form of docs/model.md, Quadrotor plant, driven by rotor forces (numpy, wraps :func:`plant_rates`).
 
     Args:
@@ -383,6 +391,7 @@ def plant_derivative(state, forces, params, omega_sign: float = 1.0, disturbance
         params: :class:`~iicontrol.quadrotor.params.QuadrotorParams`.
         omega_sign: +1 thesis convention, −1 physical (docs/model.md, Quadrotor plant).
         disturbance: Angular-acceleration disturbance d, rad/s², shape (3,).
+        wind: Wind velocity w in the world frame, m/s, shape (3,) (docs/model.md, Wind).
 
     Returns:
         The state derivative, shape (12,).
@@ -395,9 +404,10 @@ def plant_derivative(state, forces, params, omega_sign: float = 1.0, disturbance
     xp[X.p : X.r + 1] = s[9:12]
     trig = euler_trig(s[6], s[7], s[8])
     d = (float(disturbance[0]), float(disturbance[1]), float(disturbance[2]))
+    w = (float(wind[0]), float(wind[1]), float(wind[2]))
     dxp = np.empty(PLANT.n_states)
     plant_rates(
-        xp, trig, thrust_axis_trig(trig), f[0], f[1], f[2], f[3], params.to_array(), float(omega_sign), d, False,
-        False, dxp,
+        xp, trig, thrust_axis_trig(trig), f[0], f[1], f[2], f[3], params.to_array(), float(omega_sign), d, w,
+        False, False, dxp,
     )  # fmt: skip
     return np.concatenate([dxp[X.x : X.att0 + 3], dxp[X.p : X.r + 1]])

@@ -50,6 +50,7 @@ from .position import OUTER
 from .references import ATTITUDE_REFERENCE, REFERENCE, AttitudeReferenceKind, ReferenceKind
 from .sensor import SENSOR
 from .uncertainty import DISTURBANCE, UNCERTAINTY, DisturbanceKind, UncertaintyKind
+from .wind import WIND, WindKind, wind_record
 
 _EMPTY_TABLE = np.zeros((1, 10))
 #: Largest time-series buffer one batch may allocate, bytes.
@@ -111,6 +112,7 @@ def build_element(cfg: QuadrotorConfig) -> tuple[np.ndarray, np.ndarray, np.ndar
     dist = cfg.disturbance
     offset = dist.offset if dist.kind == "constant" else [0.0, 0.0, 0.0]
     _put(prm, DISTURBANCE.params, P.disturbance, {"bound": dist.bound, "hold": dist.hold, "offset": offset})
+    _put(prm, WIND.params, P.wind, wind_record(cfg.wind))
     lim = cfg.limits
     run = {
         "duration": cfg.sim.duration, "limit_theta": math.radians(lim.theta_deg),
@@ -123,6 +125,7 @@ def build_element(cfg: QuadrotorConfig) -> tuple[np.ndarray, np.ndarray, np.ndar
     opt[O.attitude_reference] = _choice(AttitudeReferenceKind, inn.attitude_reference)
     opt[O.attitude_model] = _choice(AttitudeModel, cfg.plant.attitude)
     opt[O.disturbance] = _choice(DisturbanceKind, dist.kind)
+    opt[O.wind] = _choice(WindKind, cfg.wind.kind)
     opt[O.seed] = cfg.sim.seed
     x0 = np.zeros(STATE_SIZE)
     ini = cfg.initial
@@ -286,14 +289,15 @@ def columns_from_rows(rows: np.ndarray, cfg: QuadrotorConfig) -> dict[str, np.nd
     """Named time-series columns of one element (controller slots renamed, unused ones dropped).
 
     Observer and sensor columns appear with an observer, disturbance columns with a
-    disturbance, true-parameter columns for the uncertain parameters; ``u3_prime`` (the outer
-    block's log, kept for the divergence rule) does not appear.
+    disturbance, wind columns with a wind, true-parameter columns for the uncertain
+    parameters; ``u3_prime`` (the outer block's log, kept for the divergence rule) does not appear.
     """
     row = controller_row(cfg.inner.controller)
     shown_block = {
         "observer": cfg.observer.kind != "none",
         "sensor": cfg.observer.kind != "none",
         "disturbance": cfg.disturbance.kind != "none",
+        "wind": cfg.wind.kind != "none",
         "outer": False,
     }
     uncertain = {f"{n}_true" for n, u in cfg.uncertainty.items() if u.kind != "none"}

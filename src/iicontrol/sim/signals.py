@@ -13,7 +13,9 @@ Signals:
       resampled every ``interval`` seconds, then a first-order low-pass filter of
       time constant ``tau`` starting from 0, evaluated exactly between samples;
     * bounded disturbance ``d(t)``: uniform in ``[−bound, bound]`` per axis, held for ``hold`` s;
-    * constant offsets.
+    * constant offsets;
+    * the white noise driving the Dryden turbulence filters (stream ``wind``,
+      :mod:`iicontrol.quadrotor.wind`).
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ KEY_POSITION_NOISE = signal_key("sensor.position")
 KEY_ATTITUDE_NOISE = signal_key("sensor.attitude")
 KEY_RATE_NOISE = signal_key("sensor.body_rates")
 KEY_DISTURBANCE = signal_key("disturbance")
+KEY_WIND = signal_key("wind")
 
 
 @njit(cache=True)
