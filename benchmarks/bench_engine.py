@@ -12,9 +12,11 @@ the loop (no time series) so that both engines do the same kind of work as the y
 runs in the same invocation at the same ``dt`` and ``B``. ``wall_seconds`` is the compiled
 run; ``setup_seconds`` the configuration validation and packing before it.
 
-Also measured: cold start (a fresh process with an empty numba cache: import, compile, first
-run) and warm start (a second process with the cache), each the wall time of the whole
-process; the per-step cost of the L1 (quadrotor ``ch7-adaptive``) and drilling DDE kernels
+Also measured: cold start (``iicontrol run ch5-nominal`` in a fresh process with an empty numba
+cache: import, compile, run, files and figures) and warm start (median of 5 whole
+``iicontrol run ch5-nominal --set sim.duration=1 --variant ii`` processes minus the simulation;
+the cost of the files and figures is reported beside it), see :func:`start_times`; the
+per-step cost of the L1 (quadrotor ``ch7-adaptive``) and drilling DDE kernels
 relative to ``ii``; ``B = 1`` with time series kept (the default for small batches).
 
 The machine is shared: run when the load is low (the JSON records the load average before
@@ -51,7 +53,8 @@ TARGETS = {
     "B10000_vehicle_steps_per_s": {"minimum": 2.0e6, "goal": 5.0e6},
     "fraction_of_yardstick": {"goal": 0.40},
     "per_step_cost_ratio_max": {"goal": 3.0},
-    "warm_start_s_max": {"goal": 1.0},
+    "cold_start_s_max": {"goal": 10.0},
+    "warm_start_s_max": {"goal": 0.5},
 }
 
 
@@ -125,35 +128,59 @@ def yardstick(batch: int, duration: float = DURATION, *, threads: int | None = N
     return r
 
 
-_START = """
-import time
-t0 = time.perf_counter()
+_IN_MEMORY = """
 from iicontrol import api
-cfg = api.make_config("ch5-nominal", "ii", sim__duration=0.1)
-t1 = time.perf_counter()
-api.simulate(cfg)
-t2 = time.perf_counter()
-print(t1 - t0, t2 - t1)
+api.run_scenario("ch5-nominal", variant="ii", overrides={"sim.duration": 1.0})
 """
+_CLI = [sys.executable, "-m", "iicontrol.cli", "run", "ch5-nominal"]
+_WARM = ["--set", "sim.duration=1", "--variant", "ii"]
 
 
-def start_times() -> dict:
-    """Cold start (empty numba cache) and warm start (second process), whole-process wall time."""
-    out = {}
-    with tempfile.TemporaryDirectory(prefix="iicontrol-cold-") as cache:
-        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-        for label in ("cold", "warm", "warm_again"):
-            t0 = time.perf_counter()
-            r = subprocess.run([sys.executable, "-c", _START], env=env, capture_output=True, text=True, check=True)
-            wall = time.perf_counter() - t0
-            imp, first = (float(v) for v in r.stdout.split())
-            out[label] = {"process_wall_s": wall, "import_s": imp, "first_run_s": first}
+def _process_wall(cmd: list[str], env: dict) -> tuple[float, str]:
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
+    return time.perf_counter() - t0, r.stderr
+
+
+def start_times(repeats: int = 5) -> dict:
+    """Cold start: ``iicontrol run ch5-nominal`` on an empty numba cache; warm start: median of ``repeats``.
+
+    Warm start is the wall time of a whole ``iicontrol run ch5-nominal --set sim.duration=1
+    --variant ii`` process (interpreter, imports, loading the cached kernels, the run, its files
+    and figures) minus the simulation itself (the kernel time of that 1 s flight, measured here);
+    ``outputs_s`` is what the files and figures cost (the same run kept in memory through
+    ``api.run_scenario``, subtracted from the CLI's).
+    """
+    import re
+    import statistics
+
+    from iicontrol import api
+    from iicontrol.quadrotor.simulate import run_kernel
+
+    cfg = api.make_config("ch5-nominal", "ii", sim__duration=1.0)
+    sim_s = min(run_kernel([cfg], keep_timeseries=True).wall_seconds for _ in range(6))
+    with tempfile.TemporaryDirectory(prefix="iicontrol-cold-") as tmp:
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / "cache")}
+        cold, err = _process_wall([*_CLI, "--out", str(Path(tmp) / "cold")], env)
+        found = re.search(r"compiled the kernels in ([0-9.]+) s", err)
+        warm = [_process_wall([*_CLI, *_WARM, "--out", str(Path(tmp) / f"warm{k}")], env)[0] for k in range(repeats)]
+        memory = [_process_wall([sys.executable, "-c", _IN_MEMORY], env)[0] for _ in range(repeats)]
+    warm_s = statistics.median(warm) - sim_s
     return {
-        "cold_start_s": out["cold"]["process_wall_s"],
-        "warm_start_s": min(out["warm"]["process_wall_s"], out["warm_again"]["process_wall_s"]),
-        "compile_s": out["cold"]["first_run_s"] - out["warm"]["first_run_s"],
-        "detail": out,
-        "note": "whole process: interpreter, import iicontrol, one 0.1 s ch5-nominal run (api.simulate)",
+        "cold_start_s": cold,
+        "warm_start_s": warm_s,
+        "start": {
+            "cold_compile_s": float(found.group(1)) if found else None,
+            "cold_notice_printed": "compiling the simulation kernels" in err,
+            "warm_process_walls_s": warm,
+            "sim_s": sim_s,
+            "warm_in_memory_s": statistics.median(memory) - sim_s,
+            "outputs_s": statistics.median(warm) - statistics.median(memory),
+            "note": "cold: `iicontrol run ch5-nominal` (both variants, files and figures) on an empty cache, whole "
+            "process; warm: median of whole `iicontrol run ch5-nominal --set sim.duration=1 --variant ii` "
+            "processes minus the 1 s simulation; outputs_s: files and figures (warm CLI minus the same run "
+            "in memory through api.run_scenario)",
+        },
     }
 
 
@@ -286,8 +313,20 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--out-dir", type=Path, default=HERE / "results")
     ap.add_argument("--skip-scaling", action="store_true")
+    ap.add_argument("--start-only", action="store_true", help="only cold and warm start (updates engine.json)")
     a = ap.parse_args()
     suffix = "_quick" if a.quick else ""
+    if a.start_only:
+        path = a.out_dir / f"engine{suffix}.json"
+        report = json.loads(path.read_text()) if path.is_file() else {}
+        for stale in ("compile_s", "detail", "note"):  # the start keys of earlier versions of this script
+            report.pop(stale, None)
+        machine = machine_info()
+        report.update(start_times(), targets=TARGETS)
+        report["start"]["machine"] = {**machine, "load_average_end": load_average()}
+        write_json(path, report)
+        print(json.dumps({k: report[k] for k in ("cold_start_s", "warm_start_s", "start")}, indent=2))
+        return
     ncpu = _threads(None)
     report: dict = {
         "benchmark": "ch5-nominal / ii, RK4, dt = 1e-3 s, metrics in the loop; bare-PD yardstick, same run",

@@ -11,6 +11,10 @@ it from its ``__init__``), never on ``import iicontrol``. It sets ``numba.config
 the sources happens once per set of source files: the fingerprint is remembered in
 ``~/.cache/iicontrol/fingerprints.json`` under a key made of the version and every file's path,
 modification time and size, so later imports only look at the files' metadata.
+
+It also registers a listener on numba's ``numba:compile`` event (fired when a kernel is compiled,
+not when it is loaded from the cache): :func:`compile_seconds` is the time this process has spent
+compiling, and :func:`watch_compiles` lets the command line say that it is compiling.
 """
 
 from __future__ import annotations
@@ -20,6 +24,8 @@ import hashlib
 import json
 import os
 import tempfile
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 from .version import __version__
@@ -32,6 +38,8 @@ INDEX_FILE = "fingerprints.json"
 MAX_INDEX_ENTRIES = 32
 
 _configured = False
+_compile_seconds = 0.0
+_compile_watchers: list[Callable[[str, float], None]] = []
 
 
 def compiled_sources() -> list[Path]:
@@ -108,8 +116,49 @@ def configure_numba_cache() -> None:
     if _configured:
         return
     _configured = True
+    _install_compile_timer()
     if "NUMBA_CACHE_DIR" in os.environ:
         return
     import numba
 
     numba.config.CACHE_DIR = str(cache_dir())
+
+
+def compile_seconds() -> float:
+    """Wall seconds this process has spent compiling kernels (0 when every kernel came from the cache)."""
+    return _compile_seconds
+
+
+def watch_compiles(callback: Callable[[str, float], None]) -> Callable[[], None]:
+    """Call ``callback("start", s)`` when a kernel compilation starts and ``callback("end", s)`` when it ends.
+
+    ``s`` is :func:`compile_seconds` at that moment; nested compilations (callees) count once.
+    Returns the function that stops the calls.
+    """
+    _compile_watchers.append(callback)
+    return lambda: _compile_watchers.remove(callback)
+
+
+def _install_compile_timer() -> None:
+    from numba.core import event
+
+    class CompileTimer(event.Listener):
+        depth = 0
+        started = 0.0
+
+        def on_start(self, ev) -> None:
+            if self.depth == 0:
+                self.started = time.perf_counter()
+                for watcher in _compile_watchers:
+                    watcher("start", _compile_seconds)
+            self.depth += 1
+
+        def on_end(self, ev) -> None:
+            global _compile_seconds
+            self.depth -= 1
+            if self.depth == 0:
+                _compile_seconds += time.perf_counter() - self.started
+                for watcher in _compile_watchers:
+                    watcher("end", _compile_seconds)
+
+    event.register("numba:compile", CompileTimer())

@@ -15,6 +15,7 @@ import typer
 
 from . import adaptive, reproduce, robustness, run
 from .common import run_app
+from .compile_notice import compile_notice
 
 app = typer.Typer(
     name="iicontrol",
@@ -36,7 +37,8 @@ app.command("report")(reproduce.report_command)
 
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI, turning configuration errors into one line and exit code 2; return the exit code."""
-    return run_app(app, argv)
+    with compile_notice():
+        return run_app(app, argv)
 
 
 def entry() -> None:

@@ -4,7 +4,9 @@
   form) and the full compiled closed loop as :class:`control.NonlinearIOSystem` objects, for ``control.linearize``,
   ``control.input_output_response`` and interconnection with python-control systems.
 * :mod:`iicontrol.interop.gym_env`: ``gymnasium.make("iicontrol/QuadrotorTrack-v0")``, a
-  tracking task on the same plant (torque or attitude commands).
+  tracking task on the same plant (torque or attitude commands); :mod:`iicontrol.interop.vector_env`:
+  its vector environment (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``), both
+  stepped by the compiled batch step of :mod:`iicontrol.interop.env_kernel`.
 
 Neither python-control nor Gymnasium is imported by ``import iicontrol.interop``; each is imported
 by the submodule (or the function) that needs it, so the package imports without them.

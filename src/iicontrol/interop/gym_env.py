@@ -29,9 +29,11 @@ gives the physical command):
 Observation (``Box``, shape (12,), float64): ``η1 − η1d`` (m), ``η̇1 − η̇1d`` (m/s),
 ``(φ, θ, ψ)`` (rad; φ and ψ wrapped to [−π, π)), ``(p, q, r)`` (rad/s), plus Gaussian sensor
 noise of ``sensor.position_sigma``, ``attitude_sigma`` and ``body_rate_sigma`` (drawn from the
-environment's ``np_random``). ``info["state"]`` holds the noise-free 12-state.
+episode's counter-based stream ``env.observation``, sample index = frame). ``info["state"]`` holds
+the noise-free 12-state. ``dtype=np.float32`` gives float32 observations (computed in float64).
 
-Reward: ``−‖η1 − η1d‖₂ − control_cost·‖a‖²`` after the step.
+Reward: ``−‖η1 − η1d‖₂ − control_cost·‖a‖²`` after the step (``−limits.position_error`` when the
+error is not finite).
 
 Termination (docs/model.md, Exit status; limits from ``[limits]``): non-finite state,
 ``|θ| ≥ limits.theta_deg``, position error ``> limits.position_error``, a commanded rotor force
@@ -41,10 +43,24 @@ Termination (docs/model.md, Exit status; limits from ``[limits]``): non-finite s
 with ``info["diverged_reason"]``. Truncation after ``duration`` seconds (default ``sim.duration``).
 
 Reset: ``initial.*`` of the config plus uniform offsets in ``±initial_position_range`` (m) and
-``±initial_attitude_range`` (rad) drawn from ``np_random``, so ``reset(seed=s)`` is reproducible;
-``options={"state": x12}`` starts from a given state instead. The random-signal seed of the
-episode (disturbance, Gaussian parameter processes) is drawn from ``np_random`` as well.
+``±initial_attitude_range`` (rad); ``options={"state": x12}`` starts from a given state instead.
+With ``randomize={"m": 0.1, "I_x": 0.2, ...}`` each episode's true plant parameter ``p`` is
+``p0 (1 + w u)``, ``u`` uniform in [−1, 1] (the controller keeps the nominal values). Every random
+draw of an episode (offsets, randomised parameters, the random-signal seed of the disturbance and
+the Gaussian parameter processes, observation noise) comes from counter-based streams (docs/model.md,
+Random streams) keyed by the reset seed and the episode number: ``reset(seed=s)`` starts episode 0
+of key ``s``, each later ``reset()`` the next episode (an unseeded first reset draws the key from
+``np_random``). Element i of the vector environment
+(:class:`~iicontrol.interop.vector_env.QuadrotorTrackVectorEnv`) seeded ``s`` is this environment
+seeded ``s + i``, bit for bit: both run the compiled step of :mod:`~iicontrol.interop.env_kernel`,
+this one as a batch of one.
 
+Rendering: ``render_mode="rgb_array"`` makes :meth:`~QuadrotorTrackEnv.render` return an RGB frame
+(uint8, (H, W, 3)) of the vehicle, its recent trail and the reference
+(:func:`iicontrol.plots.animation.render_rgb_frame`, imported on the first call).
+
+:func:`register_envs` registers both the single environment (``entry_point``) and the vector one
+(``vector_entry_point``: ``gymnasium.make_vec(ENV_ID, num_envs=N, vectorization_mode="vector_entry_point")``).
 Gymnasium >= 1.0 no longer loads the ``gymnasium.envs`` entry point by itself: import this module
 (``import iicontrol.interop.gym_env``) or use ``gymnasium.make("iicontrol.interop.gym_env:
 iicontrol/QuadrotorTrack-v0")``; older Gymnasium versions call :func:`register_envs` through the
@@ -54,11 +70,11 @@ entry point declared in ``pyproject.toml``.
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 try:
     import gymnasium
@@ -67,194 +83,29 @@ except ImportError as exc:  # pragma: no cover - exercised only without the opti
     raise ImportError("iicontrol.interop.gym_env needs Gymnasium: pip install 'iicontrol[gym]'") from exc
 
 from ..errors import ConfigError
-from ..quadrotor.actuation import apply_command, omega_fixed_point, rotor_command
-from ..quadrotor.closed_loop import LoopInputs, LoopWork, element_knots
-from ..quadrotor.controllers import ii
-from ..quadrotor.controllers.registry import controller_row
-from ..quadrotor.differentiator import DIFFERENTIATOR, differentiator_acceleration
-from ..quadrotor.layout import O, P
-from ..quadrotor.limits import LL, exit_status
-from ..quadrotor.model import LP as PLANT_P
-from ..quadrotor.model import PLANT, X, euler_trig, plant_rates, thrust_axis_trig
-from ..quadrotor.params import N_PLANT
-from ..quadrotor.references import reference_at
-from ..quadrotor.uncertainty import disturbance, true_parameters
-from ..sim.blocks import index
-from ..sim.rk import combine, stage_state
 from ..sim.status import ExitStatus
 from . import ENV_ID
-from .control import as_config
+from . import env_kernel as ek
+from .env_core import EnvBatch, make_config
 
 __all__ = ["ENV_ID", "QuadrotorTrackEnv", "register_envs"]
 
-MODE_TORQUE, MODE_ATTITUDE = 0, 1
-_MODES = {"torque": MODE_TORQUE, "attitude": MODE_ATTITUDE}
-_YAW = {"rate": True, "angle": False}
-#: Joint state of the environment: the plant block (Euler model), the differentiator X1, X2 (5.31), ψd.
-E = index("EnvState", (("plant", PLANT.n_states), ("td", DIFFERENTIATOR.n_states), ("psi_d", 1)))
-N_STATE = E.psi_d + 1
-#: Plant-block indices of the 12-state form ``x y z vx vy vz φ θ ψ p q r`` (observation and ``info["state"]``).
-PLANT12 = np.array([X.x, X.y, X.z, X.vx, X.vy, X.vz, X.att0, X.att1, X.att2, X.p, X.q, X.r]) + E.plant
-#: The attitude mode's inner loop cancels the gyroscopic torque (its registry row).
-_II_GYRO = 1.0 if controller_row("ii").gyroscopic else 0.0
+EF, EI = ek.EF, ek.EI
+_MESSAGES = {s.value: s.message for s in ExitStatus}
+#: Positions kept for the rendered trail.
+TRAIL_LENGTH = 300
+_DTYPES = {np.dtype(np.float64): np.float64, np.dtype(np.float32): np.float32}
 
 
-# --------------------------------------------------------------------------- compiled step
-@njit(cache=True, error_model="numpy", _nrt=False)
-def env_rates(t, t_held, s, cmd, mode, yaw_rate, inp, work, ds, forces):
-    """Joint derivative of the environment state at one Runge-Kutta stage; writes ``ds`` (N_STATE,).
-
-    Torque mode applies ``cmd = (u_T, τ)``. Attitude mode runs the ``ii`` inner loop for
-    ``η2d = (cmd0, cmd1, ψd)`` behind the tracking differentiator (5.31), with the gyroscopic
-    term and Ω from the engine's fixed point, and applies ``u_T = cmd3``. The commanded rotor
-    forces (before clipping) are written to ``forces`` (4,).
-
-    Args:
-        t: Stage time, s.
-        t_held: Left-limit time within the step for held signals, s.
-        s: Environment state, shape (N_STATE,) (offsets :data:`E`).
-        cmd: Physical command of the action, shape (4,).
-        mode: ``MODE_TORQUE`` or ``MODE_ATTITUDE``.
-        yaw_rate: Attitude mode: ``cmd2`` is ψ̇d (else ψd).
-        inp: :class:`~iicontrol.quadrotor.closed_loop.LoopInputs` of the episode.
-        work: :class:`~iicontrol.quadrotor.closed_loop.LoopWork` (hold never active).
-        ds: Output derivative, shape (N_STATE,).
-        forces: Output commanded rotor forces, N, shape (4,).
-
-    """
-    prm, opt = inp.prm, inp.opt
-    nom = prm[P.nominal :]
-    sign = prm[P.plant + PLANT_P.omega_sign]
-    true_parameters(t, prm[P.plant :], prm[P.uncertainty :], opt[O.uncertainty_kind :], inp.knots, work.ptrue)
-    d = disturbance(t_held, prm[P.disturbance :], opt[O.disturbance], opt[O.seed])
-    xp = s[E.plant :]
-    eta = (xp[X.att0], xp[X.att1], xp[X.att2])
-    trig = euler_trig(eta[0], eta[1], eta[2])
-    if mode == MODE_TORQUE:
-        thrust = cmd[0]
-        tau = (cmd[1], cmd[2], cmd[3])
-        f_cmd = rotor_command(nom, thrust, tau)
-        for i in range(E.td, N_STATE):
-            ds[i] = 0.0
-    else:
-        nu = (xp[X.p], xp[X.q], xp[X.r])
-        eta_d = (cmd[0], cmd[1], s[E.psi_d] if yaw_rate else cmd[2])
-        X1 = (s[E.td], s[E.td + 1], s[E.td + 2])
-        X2 = (s[E.td + 3], s[E.td + 4], s[E.td + 5])
-        X2dot = differentiator_acceleration(prm[P.differentiator :], X1, X2, eta_d)
-        tau0, _z = ii.torque_trig(prm[P.controller :], nom, trig, eta, nu, eta_d, X2, X2dot)
-        thrust = cmd[3]
-        tau, f_cmd, _omega_c = omega_fixed_point(prm[P.actuation :], nom, sign, thrust, tau0, _II_GYRO, nu)
-        for a in range(3):
-            ds[E.td + a] = X2[a]
-            ds[E.td + 3 + a] = X2dot[a]
-        ds[E.psi_d] = cmd[2] if yaw_rate else 0.0
-    for i in range(4):
-        forces[i] = f_cmd[i]
-    f = apply_command(nom, work.hold, thrust, tau, f_cmd, False)[3]
-    plant_rates(
-        xp, trig, thrust_axis_trig(trig), f[0], f[1], f[2], f[3], work.ptrue, sign, d, False, False, ds[E.plant :]
-    )
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def step_status(t, s, forces, inp, bounds):
-    """Exit status code after a step: the engine's rules, then the observation box (``STATE_BOUND``).
-
-    The agent commands the attitude, so the engine's ``U'3 <= 0`` rule of the outer loop does not
-    apply. Returns the :class:`~iicontrol.sim.status.ExitStatus` value as an int (an enum member
-    returned to Python would be rebuilt on every call).
-    """
-    prm, opt = inp.prm, inp.opt
-    bad = False
-    for i in range(N_STATE):
-        bad |= not math.isfinite(s[i])
-    pos_d, vel_d, _acc, _psi = reference_at(t, prm[P.reference :], opt[O.reference], inp.table, inp.half_dt)
-    e2 = 0.0
-    for a in range(3):
-        e2 += (s[E.plant + X.x + a] - pos_d[a]) ** 2
-    over = False
-    for i in range(4):
-        over |= forces[i] > prm[P.run + LL.limit_rotor_force]
-    code = exit_status(bad, over, s[E.plant + X.att1], math.sqrt(e2), 1.0, prm[P.run :])
-    if code != ExitStatus.OK:
-        return code.value
-    for a in range(3):
-        if abs(s[E.plant + X.vx + a] - vel_d[a]) > bounds[0] or abs(s[E.plant + X.p + a]) > bounds[1]:
-            return ExitStatus.STATE_BOUND.value
-    return ExitStatus.OK.value
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def env_advance(
-    t0, s, cmd, mode, yaw_rate, prm, opt, knots, table, half_dt, dt, n, A, bw, cc, bounds, forces, k, xs, scratch
-):  # fmt: skip
-    """Advance the state ``s`` in place by up to ``n`` fixed steps of ``dt`` with the action held.
-
-    The arguments are arrays rather than the loop's NamedTuples, which are built here: a
-    dispatch from Python types arrays fast and tuples slowly.
-
-    Args:
-        t0: Time of ``s``, s.
-        s: Environment state, shape (N_STATE,), advanced in place.
-        cmd: Physical command, shape (4,).
-        mode: ``MODE_TORQUE`` or ``MODE_ATTITUDE``.
-        yaw_rate: Attitude mode: ``cmd2`` is ψ̇d (else ψd).
-        prm: Parameter vector (layout :data:`~iicontrol.quadrotor.layout.P`).
-        opt: Integer options (layout :data:`~iicontrol.quadrotor.layout.O`).
-        knots: The episode's Gaussian-process knots, shape (N_PLANT, n, 2).
-        table: Reference table (unused by the built-in references), shape (m, 10).
-        half_dt: Half the step, s.
-        dt: Step, s.
-        n: Number of steps.
-        A: Butcher matrix, shape (stages, stages).
-        bw: Butcher weights, shape (stages,).
-        cc: Butcher nodes, shape (stages,).
-        bounds: Observation box ``(max velocity error m/s, max body rate rad/s)``.
-        forces: Output commanded rotor forces at the last step's first stage, N, shape (4,).
-        k: Stage-derivative scratch, shape (stages, N_STATE).
-        xs: Stage-state scratch, shape (N_STATE,).
-        scratch: Scratch, shape (9 + N_PLANT,): stage rotor forces, held command, true parameters.
-
-    Returns:
-        ``(steps taken, exit status code)``; the state is kept at the step where the run diverged.
-
-    """
-    inp = LoopInputs(prm, opt, knots, table, half_dt)
-    work = LoopWork(scratch[4:9], scratch[9:])  # the hold is never active: the agent's command is the control
-    stage_forces = scratch[0:4]
-    ns = bw.shape[0]
-    for step in range(n):
-        t = t0 + step * dt
-        env_rates(t, t, s, cmd, mode, yaw_rate, inp, work, k[0], forces)
-        for st in range(1, ns):
-            stage_state(s, k, A, st, dt, N_STATE, xs)
-            t_held = t + cc[st] * dt * (1.0 - 1e-6)  # left limit for held signals, as the engine
-            env_rates(t + cc[st] * dt, t_held, xs, cmd, mode, yaw_rate, inp, work, k[st], stage_forces)
-        combine(s, k, bw, dt, N_STATE, xs)
-        code = step_status(t + dt, s, forces, inp, bounds)
-        if code != ExitStatus.OK:
-            return step + 1, code
-    return n, ExitStatus.OK.value
-
-
-# --------------------------------------------------------------------------- environment
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def _positive(value: float, field: str) -> float:
-    value = float(value)
-    if not (value > 0 and math.isfinite(value)):
-        raise ConfigError(f"{field}: must be > 0 and finite, got {value!r}")
-    return value
-
-
-def _nonnegative(value: float, field: str) -> float:
-    value = float(value)
-    if not (value >= 0 and math.isfinite(value)):
-        raise ConfigError(f"{field}: must be >= 0 and finite, got {value!r}")
-    return value
+def observation_dtype(dtype) -> type:
+    """``np.float64`` or ``np.float32`` from a dtype-like; ConfigError otherwise."""
+    try:
+        key = np.dtype(dtype)
+    except TypeError:
+        key = None
+    if key not in _DTYPES:
+        raise ConfigError(f"dtype: must be float64 or float32, got {dtype!r}")
+    return _DTYPES[key]
 
 
 class QuadrotorTrackEnv(gymnasium.Env):
@@ -279,11 +130,14 @@ class QuadrotorTrackEnv(gymnasium.Env):
         max_velocity_error: Observation bound of ``η̇1 − η̇1d``, m/s (the episode ends beyond it).
         max_body_rate: Observation bound of ``(p, q, r)``, rad/s (the episode ends beyond it).
         control_cost: Weight of ``‖a‖²`` in the reward.
-        render_mode: Only ``None`` (no rendering).
+        randomize: Per-episode randomisation of the true plant parameters: relative half-width per
+            parameter name (``m``, ``k_t``, ``k_r``, ``I_x``, ``I_y``, ``I_z``, ...); default none.
+        dtype: Observation dtype, ``np.float64`` (default) or ``np.float32``.
+        render_mode: ``None`` or ``"rgb_array"``.
 
     """
 
-    metadata: dict[str, Any] = {"render_modes": [], "render_fps": 100}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 100}
 
     def __init__(
         self,
@@ -304,83 +158,38 @@ class QuadrotorTrackEnv(gymnasium.Env):
         max_velocity_error: float = 20.0,
         max_body_rate: float = 20.0,
         control_cost: float = 0.0,
+        randomize: Mapping[str, float] | None = None,
+        dtype=np.float64,
         render_mode: str | None = None,
     ) -> None:
-        from ..quadrotor.simulate import build_element
-        from ..sim.tableau import get_tableau
-
-        if config is None:
-            config = self._make_config(scenario, variant, overrides)
-        else:
-            config = as_config(config)
-        if mode not in _MODES:
-            raise ConfigError(f"mode: unknown mode {mode!r}; allowed: {', '.join(_MODES)}")
-        if yaw not in _YAW:
-            raise ConfigError(f"yaw: unknown value {yaw!r}; allowed: {', '.join(_YAW)}")
-        if render_mode is not None:
-            raise ConfigError(f"render_mode: unsupported {render_mode!r}; allowed: None")
-        if isinstance(frame_skip, bool) or not isinstance(frame_skip, (int, np.integer)) or frame_skip < 1:
-            raise ConfigError(f"frame_skip: must be an integer >= 1, got {frame_skip!r}")
-        torque = np.asarray(max_torque, dtype=np.float64)
-        if torque.shape != (3,) or not np.all(np.isfinite(torque)) or np.any(torque <= 0):
-            raise ConfigError(f"max_torque: must be 3 numbers > 0 (N·m), got {max_torque!r}")
+        config = make_config(config, scenario, variant, overrides)
+        if render_mode not in (None, "rgb_array"):
+            raise ConfigError(f"render_mode: unsupported {render_mode!r}; allowed: None, 'rgb_array'")
+        self.dtype = observation_dtype(dtype)
+        batch = EnvBatch(
+            config, 1, mode=mode, yaw=yaw, frame_skip=frame_skip, duration=duration,
+            initial_position_range=initial_position_range, initial_attitude_range=initial_attitude_range,
+            max_tilt=max_tilt, max_yaw_rate=max_yaw_rate, max_torque=max_torque,
+            max_velocity_error=max_velocity_error, max_body_rate=max_body_rate, control_cost=control_cost,
+            randomize=randomize,
+        )  # fmt: skip
+        self._batch = batch
         self.config = config
-        self.mode = mode
-        self.yaw = yaw
-        self.frame_skip = int(frame_skip)
+        self.mode, self.yaw, self.frame_skip, self.dt = batch.mode, batch.yaw, batch.frame_skip, batch.dt
+        self.n_frames, self.duration = batch.n_frames, batch.duration
+        self.initial_position_range = batch.initial_position_range
+        self.initial_attitude_range = batch.initial_attitude_range
+        self.max_tilt, self.max_yaw_rate, self.max_torque = batch.max_tilt, batch.max_yaw_rate, batch.max_torque
+        self.control_cost = batch.control_cost
         self.render_mode = render_mode
-        self.dt = float(config.sim.dt)
-        period = self.frame_skip * self.dt
-        self.metadata = {**self.metadata, "render_fps": round(1.0 / period)}  # actions per second
-        episode = _positive(config.sim.duration if duration is None else duration, "duration")
-        self.n_frames = max(1, int(round(episode / period)))
-        self.duration = self.n_frames * period
-        self.initial_position_range = _nonnegative(initial_position_range, "initial_position_range")
-        self.initial_attitude_range = _nonnegative(initial_attitude_range, "initial_attitude_range")
-        tilt = _positive(max_tilt, "max_tilt")
-        if tilt >= math.radians(89.0):
-            raise ConfigError(f"max_tilt: must be < 89 deg (1.553 rad), got {tilt!r}")
-        self.max_tilt = tilt
-        self.max_yaw_rate = _positive(max_yaw_rate, "max_yaw_rate")
-        self.max_torque = torque
-        self.control_cost = _nonnegative(control_cost, "control_cost")
-        # the attitude mode's inner loop is ``ii`` whatever ``inner.controller`` says: its gains fill the view
-        _x0, prm, opt = build_element(
-            config.model_copy(update={"inner": config.inner.model_copy(update={"controller": "ii"})})
-        )
-        prm[P.run + LL.duration] = self.duration
-        self._prm, self._opt = prm, opt
-        self._table = np.zeros((1, 10))
-        self._reference_params = prm[P.reference :]
-        tab = get_tableau(config.sim.integrator)
-        self._tableau = (tab.a, tab.b, tab.c)
-        self._scratch = (np.zeros((tab.stages, N_STATE)), np.zeros(N_STATE), np.zeros(9 + N_PLANT))
-        self._weight = float(config.inner.nominal.get("m", config.plant.m)) * float(
-            config.inner.nominal.get("g", config.plant.g)
-        )
-        self._bounds = np.array(
-            [_positive(max_velocity_error, "max_velocity_error"), _positive(max_body_rate, "max_body_rate")]
-        )
-        pos_lim = float(config.limits.position_error)
-        theta_lim = math.radians(config.limits.theta_deg)
-        vel_lim, rate_lim = self._bounds
-        high = np.array([pos_lim] * 3 + [vel_lim] * 3 + [math.pi, theta_lim, math.pi] + [rate_lim] * 3)
-        self.observation_space = spaces.Box(-high, high, dtype=np.float64)
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / batch.period)}  # actions per second
+        high = batch.obs_high
+        self.observation_space = spaces.Box(-high.astype(self.dtype), high.astype(self.dtype), dtype=self.dtype)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
-        sen = config.sensor
-        self._sigma = (sen.position_sigma, sen.attitude_sigma, sen.body_rate_sigma)
-        self._state = np.zeros(N_STATE)
-        self._knots = np.zeros((N_PLANT, 2, 2))
-        self._forces = np.zeros(4)
-        self._frame = 0
+        self._f, self._i = batch.F[0], batch.I[0]
+        self._key: int | None = None
+        self._trail: deque = deque(maxlen=TRAIL_LENGTH)
         self._done = True
-
-    @staticmethod
-    def _make_config(scenario, variant, overrides):
-        from ..api import make_config
-
-        dotted = {k.replace(".", "__"): v for k, v in (overrides or {}).items()}
-        return make_config(scenario, variant, **dotted)
 
     # ------------------------------------------------------------------ helpers
     def command_from_action(self, action) -> np.ndarray:
@@ -392,115 +201,105 @@ class QuadrotorTrackEnv(gymnasium.Env):
 
         """
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(4), -1.0, 1.0)
+        weight = self._batch.weight
         if self.mode == "torque":
-            return np.array([self._weight * (1.0 + a[0]), *(self.max_torque * a[1:])])
+            return np.array([weight * (1.0 + a[0]), *(self.max_torque * a[1:])])
         yaw = self.max_yaw_rate * a[2] if self.yaw == "rate" else math.pi * a[2]
-        return np.array([self.max_tilt * a[0], self.max_tilt * a[1], yaw, self._weight * (1.0 + a[3])])
+        return np.array([self.max_tilt * a[0], self.max_tilt * a[1], yaw, weight * (1.0 + a[3])])
+
+    def plant_parameters(self) -> np.ndarray:
+        """Return the episode's true plant parameters (before time variation), shape (N_PLANT,)."""
+        return self._batch.plant_parameters()[0]
 
     @property
     def t(self) -> float:
         """Simulated time of the current state, s."""
-        return self._frame * self.frame_skip * self.dt
+        return int(self._i[EI.frame]) * self.frame_skip * self.dt
 
-    def _reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        pos_d, vel_d, _acc, _psi = reference_at(
-            t, self._reference_params, self._opt[O.reference], self._table, 0.5 * self.dt
-        )
-        return np.array(pos_d), np.array(vel_d)
+    def _observation(self) -> np.ndarray:
+        return self._f[EF.obs : EF.obs + 12].astype(self.dtype)
 
-    def _observe(self) -> tuple[np.ndarray, float, np.ndarray]:
-        """Observation, position error (m) and reference position (m) at the current state."""
-        xp = self._state[E.plant :]
-        pos_d, vel_d = self._reference(self.t)
-        e_pos = xp[X.x : X.x + 3] - pos_d
-        err = float(np.linalg.norm(e_pos))
-        obs = np.empty(12)
-        obs[0:3] = e_pos
-        obs[3:6] = xp[X.vx : X.vx + 3] - vel_d
-        obs[6:9] = (_wrap(xp[X.att0]), xp[X.att1], _wrap(xp[X.att2]))
-        obs[9:12] = xp[X.p : X.p + 3]
-        rng = self.np_random
-        for start, sigma in zip((0, 6, 9), self._sigma, strict=True):
-            if sigma > 0:
-                obs[start : start + 3] += sigma * rng.standard_normal(3)
-        obs = np.clip(np.nan_to_num(obs), self.observation_space.low, self.observation_space.high)
-        return obs, err, pos_d
-
-    def _info(
-        self, err: float, pos_d: np.ndarray, code: int, command: np.ndarray | None, diverged_at: float | None = None
-    ) -> dict:
+    def _info(self) -> dict:
+        f, iv = self._f, self._i
+        code = int(iv[EI.status])
+        frame = int(iv[EI.frame])
+        t = frame * self.frame_skip * self.dt
         return {
-            "t": self.t,
-            "status": "ok" if code == ExitStatus.OK else "diverged",
-            "diverged_reason": ExitStatus(code).message,
-            "diverged_at": diverged_at,
-            "position_error": err,
-            "state": self._state[PLANT12],
-            "reference": pos_d,
-            "rotor_forces": self._forces.copy(),
-            "command": np.zeros(4) if command is None else command.copy(),
+            "t": t,
+            "status": "ok" if code == 0 else "diverged",
+            "diverged_reason": _MESSAGES[code],
+            "diverged_at": None if code == 0 else (frame - 1) * self.frame_skip * self.dt + int(iv[EI.steps]) * self.dt,
+            "position_error": float(f[EF.error]),
+            "state": f[EF.state + ek.PLANT12],
+            "reference": f[EF.reference : EF.reference + 3].copy(),
+            "rotor_forces": f[EF.forces : EF.forces + 4].copy(),
+            "command": f[EF.command : EF.command + 4].copy(),
         }
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Start an episode (see the module docstring); returns ``(observation, info)``."""
         super().reset(seed=seed)
-        rng = self.np_random
-        cfg = self.config.initial
-        x12 = np.zeros(12)
+        iv = self._i
+        if seed is not None:
+            self._key, iv[EI.episode] = int(seed) & ek.KEY_MASK, 0
+        elif self._key is None:
+            self._key, iv[EI.episode] = int(self.np_random.integers(0, ek.KEY_MASK)), 0
+        else:
+            iv[EI.episode] += 1
+        iv[EI.key] = self._key
+        phase = ek.PHASE_RESET
         state = (options or {}).get("state")
         if state is not None:
             x12 = np.asarray(state, dtype=np.float64)
             if x12.shape != (12,) or not np.all(np.isfinite(x12)):
                 raise ConfigError("options.state: must be 12 finite numbers (x y z vx vy vz phi theta psi p q r)")
-        else:
-            x12[0:3] = np.asarray(cfg.position) + rng.uniform(-1.0, 1.0, 3) * self.initial_position_range
-            x12[3:6] = cfg.velocity
-            x12[6:9] = np.asarray(cfg.attitude) + rng.uniform(-1.0, 1.0, 3) * self.initial_attitude_range
-            x12[9:12] = cfg.body_rates
-        s = np.zeros(N_STATE)
-        s[PLANT12] = x12
-        s[E.td : E.td + 3] = x12[6:9]  # differentiator starts at the current attitude, X2(0) = 0
-        s[E.psi_d] = x12[8]  # yaw command starts at the current yaw
-        self._state = s
-        self._opt[O.seed] = int(rng.integers(0, 2**31 - 1))
-        self._knots = element_knots(self._prm, self._opt)  # the episode's Gaussian-process knots
-        self._forces = np.full(4, self._weight / 4.0)
-        self._frame = 0
+            self._batch.x12[0] = x12
+            phase = ek.PHASE_RESET_GIVEN
+        self._batch.run(phase, parallel=False)
         self._done = False
-        obs, err, pos_d = self._observe()
-        return obs, self._info(err, pos_d, ExitStatus.OK, None)
+        self._trail.clear()
+        if self.render_mode is not None:
+            self._trail.append(self._f[EF.state + ek.PLANT12[:3]])
+        return self._observation(), self._info()
 
     def step(self, action):
         """Hold ``action`` for ``frame_skip`` steps; return ``(obs, reward, terminated, truncated, info)``."""
         if self._done:
             raise RuntimeError("step() called on a finished episode; call reset() first")
-        a = np.clip(np.asarray(action, dtype=np.float64).reshape(4), -1.0, 1.0)
-        command = self.command_from_action(a)
-        A, bw, cc = self._tableau
-        steps, code = env_advance(
-            self.t, self._state, command, _MODES[self.mode], _YAW[self.yaw], self._prm, self._opt, self._knots,
-            self._table, 0.5 * self.dt, self.dt, self.frame_skip, A, bw, cc, self._bounds, self._forces,
-            *self._scratch,
-        )  # fmt: skip
-        t0 = self.t
-        self._frame += 1
-        obs, err, pos_d = self._observe()
-        terminated = code != ExitStatus.OK
-        truncated = (not terminated) and self._frame >= self.n_frames
+        self._batch.actions[0] = np.reshape(action, 4)
+        self._batch.run(ek.PHASE_STEP, parallel=False)
+        iv = self._i
+        terminated, truncated = bool(iv[EI.terminated]), bool(iv[EI.truncated])
         self._done = terminated or truncated
-        if math.isfinite(err):
-            reward = -err - self.control_cost * float(a @ a)
-        else:
-            reward = -float(self._prm[P.run + LL.limit_position_error])
-        info = self._info(err, pos_d, code, command, t0 + steps * self.dt if terminated else None)
-        return obs, float(reward), bool(terminated), bool(truncated), info
+        if self.render_mode is not None:
+            self._trail.append(self._f[EF.state + ek.PLANT12[:3]])
+        return self._observation(), float(self._f[EF.reward]), terminated, truncated, self._info()
+
+    def render(self):
+        """RGB frame of the current state (``render_mode="rgb_array"``), uint8 of shape (H, W, 3); else None."""
+        if self.render_mode != "rgb_array":
+            return None
+        from ..plots.animation import render_rgb_frame
+        from ..quadrotor.model import quaternion_from_euler
+
+        x = self._f[EF.state + ek.PLANT12]
+        quaternion = np.array(quaternion_from_euler(x[6], x[7], x[8]))
+        trail = np.array(self._trail) if self._trail else x[None, 0:3]
+        reference = self._f[EF.reference : EF.reference + 3].copy()
+        return render_rgb_frame(
+            x[0:3].copy(), quaternion, trail, reference, self.t, arm_length=float(self.config.plant.l)
+        )
 
 
 def register_envs() -> None:
-    """Register ``iicontrol/QuadrotorTrack-v0`` with Gymnasium (idempotent; the entry-point hook)."""
+    """Register ``iicontrol/QuadrotorTrack-v0`` (single and vector entry points) with Gymnasium (idempotent)."""
     if ENV_ID not in gymnasium.registry:
-        gymnasium.register(id=ENV_ID, entry_point="iicontrol.interop.gym_env:QuadrotorTrackEnv")
+        gymnasium.register(
+            id=ENV_ID,
+            entry_point="iicontrol.interop.gym_env:QuadrotorTrackEnv",
+            vector_entry_point="iicontrol.interop.vector_env:QuadrotorTrackVectorEnv",
+        )
 
 
 register_envs()

@@ -64,8 +64,8 @@ def initialise(x, inp, work, scratch, log):
     """
     prm, opt = inp.prm, inp.opt
     work.hold[4] = 0.0
-    # first pass: measured position at t = 0
-    closed_loop_rhs(0.0, 0.0, x, inp, work, scratch, log, True)
+    # first pass: measured position at t = 0 (bool(): see _integrate)
+    closed_loop_rhs(0.0, 0.0, x, inp, work, scratch, log, bool(True))  # noqa: UP018
     obs = opt[O.observer]
     lam = P.observer + LB.lambda_
     for a in range(3):
@@ -76,7 +76,7 @@ def initialise(x, inp, work, scratch, log):
             x[S.OBS + a] = y0
             x[S.OBS + 3 + a] = 0.0
     work.hold[4] = 0.0
-    closed_loop_rhs(0.0, 0.0, x, inp, work, scratch, log, True)
+    closed_loop_rhs(0.0, 0.0, x, inp, work, scratch, log, bool(True))  # noqa: UP018
     for a in range(3):
         x[S.TD + a] = log[C.phi_ref + a]
         x[S.TD + 3 + a] = 0.0
@@ -235,7 +235,9 @@ def _integrate(x, xs, k, log, scratch_log, inp, work, prev, dt, n_steps, A, bw, 
     for n in range(n_steps + 1):
         t = n * dt
         hold[4] = 0.0
-        closed_loop_rhs(t, t, x, inp, work, k[0], log, True)
+        # bool(): a run-time flag, not a literal; numba would compile closed_loop_rhs (the largest
+        # function) once for the constant True and once more for False
+        closed_loop_rhs(t, t, x, inp, work, k[0], log, bool(True))  # noqa: UP018
         e_pos = accumulate_metrics(n, t, dt, log, prev, met, duration, observer)
         code = divergence_code(x, log, prm, e_pos)
         if n == next_save or code != ExitStatus.OK:
@@ -258,7 +260,7 @@ def _integrate(x, xs, k, log, scratch_log, inp, work, prev, dt, n_steps, A, bw, 
         for s in range(1, ns):
             stage_state(x, k, A, s, dt, nx, xs)
             closed_loop_rhs(
-                t + cc[s] * dt, t + cc[s] * dt * (1.0 - 1e-6), xs, inp, work, k[s], scratch_log, False
+                t + cc[s] * dt, t + cc[s] * dt * (1.0 - 1e-6), xs, inp, work, k[s], scratch_log, bool(False)  # noqa: UP018
             )
         combine(x, k, bw, dt, nx, xs)
         if quat:

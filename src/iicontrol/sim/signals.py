@@ -49,7 +49,7 @@ def splitmix64(x):
     return z ^ (z >> np.uint64(31))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined: callers pass literal channels, one specialisation each otherwise
 def uniform01(seed, key, channel, index):
     """Uniform sample in (0, 1) of stream (seed, key), channel ``channel``, sample ``index``."""
     h = splitmix64(np.uint64(seed) ^ (np.uint64(key) << np.uint64(32)))
@@ -58,7 +58,7 @@ def uniform01(seed, key, channel, index):
     return ((h >> np.uint64(11)) + np.uint64(1)) * (1.0 / 9007199254740994.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined, as uniform01
 def standard_normal(seed, key, channel, index):
     """Draw a standard normal sample (Box-Muller on two counter-based uniforms)."""
     u1 = uniform01(seed, key, 2 * channel, index)

@@ -5,7 +5,8 @@
   closed-form solution ``expm(A t)`` of that third-order system.
 * ``linearize_hover.py``: the hover spectrum is the closed form of docs/model.md, Quadrotor plant and the LQR brings
   the nonlinear plant back to hover.
-* ``gym_pd_agent.py``: a PD policy flies a whole episode of ``iicontrol/QuadrotorTrack-v0``.
+* ``gym_pd_agent.py``: a PD policy flies a whole episode of ``iicontrol/QuadrotorTrack-v0``;
+  ``vector_env.py``: its vectorised PD policy tracks better than random actions on the vector environment.
 """
 
 from __future__ import annotations
@@ -75,3 +76,10 @@ def test_gym_pd_agent_example_flies_an_episode(seed):
     assert info["status"] == "ok" and info["t"] == pytest.approx(10.0)
     # the PD policy has no drag or feed-forward terms: it lags the helix by about κ v/K_P ≈ 0.23 m
     assert mean_error < 0.3
+
+
+def test_vector_env_example_pd_policy_beats_random_actions():
+    results = load("vector_env.py")["main"](num_envs=32, steps=100)
+    assert set(results) == {"random", "pd"}
+    assert all(rate > 0 for rate, _ in results.values())
+    assert results["pd"][1] > results["random"][1]  # the PD policy tracks better (mean reward per sample)
