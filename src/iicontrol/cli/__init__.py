@@ -19,6 +19,7 @@ import typer
 from ..version import __version__
 from . import adaptive, plot, reproduce, robustness, run, show, tune
 from .common import run_app
+from .compile_notice import compile_notice
 
 app = typer.Typer(
     name="iicontrol",
@@ -59,7 +60,8 @@ app.command("animate")(plot.animate_command)
 
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI, turning configuration errors into one line and exit code 2; return the exit code."""
-    return run_app(app, argv)
+    with compile_notice():
+        return run_app(app, argv)
 
 
 def entry() -> None:

@@ -163,18 +163,31 @@ def wind_knots(wp, kind, seed, duration):
     """
     if kind != WindKind.DRYDEN:
         return np.zeros((1, KNOT_WIDTH))
+    out = np.zeros((int(duration / wp[LW.sample_interval]) + 3, KNOT_WIDTH))
+    fill_wind_knots(wp, seed, out)
+    return out
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def fill_wind_knots(wp, seed, out):
+    """Write the Dryden knots of :func:`wind_knots` into ``out`` (shape (n, KNOT_WIDTH), n >= 1) in place.
+
+    Used where no array may be allocated (the environments' compiled reset); the first ``n``
+    rows equal those of :func:`wind_knots` for the same parameters and seed.
+    """
     dt = wp[LW.sample_interval]
-    n = int(duration / dt) + 3
-    out = np.zeros((n, KNOT_WIDTH))
+    n = out.shape[0]
     au, aw = wp[LW.rate_u], wp[LW.rate_w]
-    z = np.empty(5)
-    for c in range(5):
-        z[c] = standard_normal(seed, KEY_WIND, 3 + c, 0)
-    xu = math.sqrt(0.5 * au) * z[0]
-    xv1 = math.sqrt(0.5 * au) * z[1]
-    xv2 = math.sqrt(0.125 * au) * (z[1] + z[2])
-    xw1 = math.sqrt(0.5 * aw) * z[3]
-    xw2 = math.sqrt(0.125 * aw) * (z[3] + z[4])
+    z0 = standard_normal(seed, KEY_WIND, 3, 0)
+    z1 = standard_normal(seed, KEY_WIND, 4, 0)
+    z2 = standard_normal(seed, KEY_WIND, 5, 0)
+    z3 = standard_normal(seed, KEY_WIND, 6, 0)
+    z4 = standard_normal(seed, KEY_WIND, 7, 0)
+    xu = math.sqrt(0.5 * au) * z0
+    xv1 = math.sqrt(0.5 * au) * z1
+    xv2 = math.sqrt(0.125 * au) * (z1 + z2)
+    xw1 = math.sqrt(0.5 * aw) * z3
+    xw2 = math.sqrt(0.125 * aw) * (z3 + z4)
     scale = 1.0 / math.sqrt(dt)
     decay_u, decay_w = math.exp(-au * dt), math.exp(-aw * dt)
     for k in range(n):
@@ -186,7 +199,6 @@ def wind_knots(wp, kind, seed, duration):
         xu = _lag(xu, nu, decay_u)
         xv1, xv2 = _lag2(xv1, xv2, nv, au * dt, decay_u)
         xw1, xw2 = _lag2(xw1, xw2, nw, aw * dt, decay_w)
-    return out
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
