@@ -388,8 +388,8 @@ def inspect(path: str | Path, option: str = "--out") -> Existing | None:
         )
     files = marker.get("files") if marker else None
     program = set(files) if isinstance(files, dict) else pattern_files(path, kind)
-    if kind == "run" and (path / "fingerprint.json").is_file():
-        program.add("fingerprint.json")  # written by ``reproduce`` after the run was published
+    if kind == "run":  # written by ``reproduce`` after the run was published: its fingerprint and animation
+        program |= {name for name in ("fingerprint.json", "flight.gif") if (path / name).is_file()}
     return Existing(path, kind, marker, program)
 
 

@@ -49,6 +49,7 @@ def test_writes_run_directories_summaries_and_report(reproduced):
     )
     for name in ("summary.csv", "summary.md", "report.html", "provenance.json"):
         assert (out / name).is_file()
+    assert 'src="ch5-nominal/flight.gif"' in (out / "report.html").read_text(encoding="utf-8")  # the animation
     assert not (out / "errors.txt").exists()
     assert [p.name for p in out.iterdir() if p.name.startswith(".")] == [".iicontrol-run.json"]  # no staging left
 

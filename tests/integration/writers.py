@@ -49,11 +49,15 @@ class WriterServer:
         self.proc.stdin.flush()
         return json.loads(self.proc.stdout.readline())
 
-    def fork(self, argv: list[str], *, stop: bool = False) -> tuple[int, Path]:
-        """Start a writer running ``iicontrol argv``; return its pid and stderr file."""
+    def fork(self, argv: list[str], *, gate: bool = False) -> tuple[int, Path]:
+        """Start a writer running ``iicontrol argv`` (with ``gate``: once :meth:`go` is called); return pid, stderr."""
         self.count += 1
         err = self.workdir / f"stderr-{self.count}.txt"
-        return self._ask({"op": "fork", "argv": argv, "stop": stop, "stderr": str(err)})["pid"], err
+        return self._ask({"op": "fork", "argv": argv, "gate": gate, "stderr": str(err)})["pid"], err
+
+    def go(self, pid: int) -> None:
+        """Let a gated writer start."""
+        self._ask({"op": "go", "pid": pid})
 
     def wait(self, pid: int, err: Path) -> Outcome:
         """Wait for writer ``pid``."""
@@ -67,12 +71,13 @@ class WriterServer:
     def traced(self, jobs: list[tuple[list[str], list[str]]]) -> list[Outcome]:
         """Run writers at once, each under ``strace -f -p PID <options>``; return how each ended.
 
-        Each writer stops itself right after the fork; it is continued once its tracer has attached, so the
-        tracer counts every system call of the run.
+        Each writer waits on a pipe right after the fork and is let go once its tracer has attached, so the
+        tracer counts every system call of the run. (A pipe rather than SIGSTOP/SIGCONT: a tracer attaching
+        to a stopped process can leave it in a tracing stop that SIGCONT never ends.)
         """
         started = []
         for argv, options in jobs:
-            pid, err = self.fork(argv, stop=True)
+            pid, err = self.fork(argv, gate=True)
             tracer = subprocess.Popen(
                 ["strace", "-f", "-o", os.devnull, *options, "-p", str(pid)],
                 stderr=subprocess.PIPE, text=True,
@@ -85,7 +90,7 @@ class WriterServer:
                 raise RuntimeError(f"strace did not attach: {line.strip()}")
             started.append((pid, err, tracer))
         for pid, _err, _tracer in started:
-            os.kill(pid, signal.SIGCONT)
+            self.go(pid)
         outcomes = [self.wait(pid, err) for pid, err, _ in started]
         for _pid, _err, tracer in started:
             tracer.wait(timeout=60)

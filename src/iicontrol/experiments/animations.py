@@ -13,12 +13,11 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from ..errors import ConfigError
+from ..plots.animation import ANIMATION_FILE
 from ..sim.result import TIMESERIES_FORMATS, Result, load_result
 
 REPRODUCE_ANIMATIONS = ("ch5-nominal", "ch5-offset")
 """Scenarios whose flight ``reproduce`` animates (thesis 5.4.1: nominal and non-zero initial conditions)."""
-ANIMATION_FILE = "flight.gif"
-"""File name of a scenario's animation inside its folder (GIF: Pillow only, shown by every browser)."""
 REPRODUCE_FPS = 10.0
 """Frames per second of the reproduction's animations."""
 REPRODUCE_SPEED = 3.0

@@ -49,6 +49,9 @@ PANEL_SIZE = (320, 320)
 _DPI = 80
 _ROTOR_COLOURS = ("#333333", "#333333", "#d62728", "#333333")
 
+ANIMATION_FILE = "flight.gif"
+"""File name of a scenario's animation inside its folder (GIF: Pillow only, shown by every browser)."""
+
 
 def rotation_from_euler(phi: float, theta: float, psi: float) -> np.ndarray:
     """Body-to-world rotation Rz(ψ) Ry(θ) Rx(φ) of ZYX Euler angles (rad), shape (3, 3)."""

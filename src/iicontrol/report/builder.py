@@ -275,11 +275,26 @@ def _table_block(out: ScenarioOutput) -> str:
 
 
 def _caption(out: ScenarioOutput, stem: str) -> str:
-    try:
-        from ..plots.sets import FIGURE_TITLES
-    except ImportError:  # pragma: no cover
-        FIGURE_TITLES = {}  # noqa: N806
-    return f"{out.name}: {FIGURE_TITLES.get(stem, stem.replace('_', ' '))}"
+    """Caption of a figure: what it shows and the thesis figure it reproduces (or that it is not in the thesis)."""
+    from ..plots.captions import caption
+    from ..plots.sets import FIGURE_TITLES
+
+    return caption(out.name, stem, f"{out.name}: {FIGURE_TITLES.get(stem, stem.replace('_', ' '))}")
+
+
+def _animation_block(out: ScenarioOutput) -> str:
+    """Return the scenario's flight animation, linked to its file beside the report, or an empty string."""
+    from ..plots.animation import ANIMATION_FILE
+
+    if not (out.path / ANIMATION_FILE).is_file():
+        return ""
+    href = f"{out.path.name}/{ANIMATION_FILE}"
+    return (
+        f'<h4>Animation</h4><figure class="fig anim" data-scenario="{h.esc(out.name)}">'
+        f'<img alt="{h.esc(out.name)}: flight animation" src="{h.esc(href)}" loading="lazy">'
+        f'<figcaption>{h.esc(out.name)}: the flight of every variant (<a href="{h.esc(href)}">'
+        f"{h.esc(href)}</a>)</figcaption></figure>"
+    )
 
 
 def _scenario_block(out: ScenarioOutput, interactive: bool) -> str:
@@ -307,6 +322,7 @@ def _scenario_block(out: ScenarioOutput, interactive: bool) -> str:
         parts.append(f'<h4>Figures</h4><div class="figures">{figs}</div>')
     else:
         parts.append('<p class="note">No comparison figures in this directory.</p>')
+    parts.append(_animation_block(out))
     if interactive:
         from .trajectory import figure_json, trajectory_figure
 
