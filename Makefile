@@ -1,13 +1,13 @@
 # iicontrol: two commands.
 #   make reproduce   set up .venv (if missing), install, run every shipped scenario into out/
-#   make test        same set-up, then the test suite
+#   make test        same set-up, then the test suite (tests marked slow: make test-slow)
 #   make docs        the documentation site (pages and API reference) into site/
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: reproduce test setup lint bench docs clean
+.PHONY: reproduce test test-slow setup lint bench docs clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -21,7 +21,10 @@ reproduce: $(STAMP)
 	$(BIN)/iicontrol reproduce --out out
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow"
+
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m slow
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

@@ -192,6 +192,7 @@ def test_out_of_disk_space_while_writing_is_one_line_and_keeps_the_old_run(
         assert sorted(p.name for p in out.parent.iterdir()) == ["out"]
 
 
+@pytest.mark.slow  # the installed console script with real figures; the forked writers above cover the kill points
 def test_a_real_command_interrupted_at_the_publishing_exchange(runs: dict) -> None:
     """The installed ``iicontrol`` (figures drawn), SIGINT on entering the exchange: the new run is published whole."""
     script = Path(sys.executable).with_name("iicontrol")
