@@ -6,6 +6,8 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
+# scenarios reproduced at once by make reproduce (the numbers do not depend on it)
+JOBS ?= 2
 
 .PHONY: reproduce test test-slow setup lint bench docs clean
 
@@ -18,7 +20,7 @@ $(STAMP): pyproject.toml
 setup: $(STAMP)
 
 reproduce: $(STAMP)
-	$(BIN)/iicontrol reproduce --out out
+	$(BIN)/iicontrol reproduce --out out --jobs $(JOBS)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow"
