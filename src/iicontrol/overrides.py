@@ -12,6 +12,7 @@ the dotted field; an unknown key names the keys allowed in its table and the clo
 from __future__ import annotations
 
 import copy
+import math
 import re
 import tomllib
 import types
@@ -218,3 +219,19 @@ def flatten_tables(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]
         else:
             out[dotted] = value
     return out
+
+
+def finite_number(text: str, what: str, option: str) -> float:
+    """Parse ``text`` as a finite float for the command-line option ``option`` (e.g. ``"--grid mu=1:2:3"``).
+
+    Raises:
+        ConfigError: Naming the option, the part ``what`` and the text when it is not a finite number.
+
+    """
+    try:
+        value = float(text)
+    except ValueError:
+        raise ConfigError(f"{option}: {what} must be a number (got {text!r})") from None
+    if not math.isfinite(value):
+        raise ConfigError(f"{option}: {what} must be finite (got {text!r})")
+    return value

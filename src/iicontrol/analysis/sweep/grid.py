@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -21,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ...errors import ConfigError
-from ...overrides import parse_value
+from ...overrides import finite_number, parse_value
 
 MAX_AXIS_POINTS = 200_000
 """Most points of one ``start:stop:num`` axis (checked before the values are allocated)."""
@@ -52,15 +51,6 @@ def _split_top_level(text: str) -> list[str]:
     return [p.strip() for p in parts]
 
 
-def _number(text: str, what: str, spec: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise ConfigError(f"--grid {spec}: {what} must be a number (got {text!r})") from None
-    if not math.isfinite(value):
-        raise ConfigError(f"--grid {spec}: {what} must be finite (got {text!r})")
-    return value
-
 
 def parse_grid(text: str) -> GridAxis:
     """Parse one ``--grid`` option (syntax in the module docstring).
@@ -81,8 +71,8 @@ def parse_grid(text: str) -> GridAxis:
         parts = spec.split(":")
         if len(parts) not in (3, 4) or (len(parts) == 4 and parts[3].strip() != "log"):
             raise ConfigError(f"--grid {text}: expected start:stop:num or start:stop:num:log")
-        start = _number(parts[0], "start", text)
-        stop = _number(parts[1], "stop", text)
+        start = finite_number(parts[0], "start", f"--grid {text}")
+        stop = finite_number(parts[1], "stop", f"--grid {text}")
         try:
             num = int(parts[2])
         except ValueError:

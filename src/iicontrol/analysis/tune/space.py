@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from ...errors import ConfigError
+from ...overrides import finite_number
 
 PYTHON_PREFIX = "controller."
 _INDEXED = re.compile(r"^(?P<key>[A-Za-z_][\w.]*?)\[(?P<index>\d+)\]$")
@@ -68,15 +69,6 @@ class TunedParam:
         return {"key": self.name, "low": self.low, "high": self.high, "log": self.log}
 
 
-def _number(text: str, what: str, spec: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise ConfigError(f"--param {spec}: {what} must be a number (got {text!r})") from None
-    if not math.isfinite(value):
-        raise ConfigError(f"--param {spec}: {what} must be finite (got {text!r})")
-    return value
-
 
 def parse_param(text: str) -> TunedParam:
     """Parse one ``--param`` option (syntax in the module docstring).
@@ -100,7 +92,7 @@ def parse_param(text: str) -> TunedParam:
     parts = spec.split(":")
     if len(parts) not in (2, 3) or (len(parts) == 3 and parts[2].strip() != "log"):
         raise ConfigError(f"--param {text}: expected key=low:high, key=low:high:log or key=decade")
-    low, high = _number(parts[0], "low", text), _number(parts[1], "high", text)
+    low, high = finite_number(parts[0], "low", f"--param {text}"), finite_number(parts[1], "high", f"--param {text}")
     log = len(parts) == 3
     if not low < high:
         raise ConfigError(f"--param {text}: low must be smaller than high (got {low:g} >= {high:g})")
