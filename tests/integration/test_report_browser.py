@@ -362,7 +362,7 @@ def test_report_in_headless_chromium(chromium, report, fixture_out, tmp_path):
     verdicts = {v for v, _ in claims}
     assert verdicts <= {"confirmed", "refuted", "depends on tuning", "no difference", "not comparable", "not run"}
     chatter = next(t for v, t in claims if "thesis=holds" in t or "thesis=fails" in t)
-    assert [x.split("=")[0] for x in chatter] == ["thesis", "matched", "each tuned"]
+    assert [x.split("=")[0] for x in chatter] == ["thesis", "matched", "each tuned", "each tuned, doubled budget"]
     assert chromium.execute_script("return document.getElementById('claims-legend').offsetHeight") > 0
     shot = tmp_path / "report.png"
     assert chromium.save_screenshot(str(shot))

@@ -52,6 +52,7 @@ from ..errors import ConfigError, UnknownNameError
 from ..io import atomic_file, write_json
 from ..report.claims import evaluate_claims
 from ..report.collect import chapter_of, collect_outputs
+from ..report.each_tuned import doubled_outputs
 from ..report.provenance import collect_provenance, git_commit, package_version
 from ..report.summary import summary_markdown, summary_rows, write_summary_csv, write_summary_md
 from ..scenarios.registry import load_scenario, scenario_names
@@ -573,7 +574,7 @@ def _finish(
     )
     write_json(out / "provenance.json", provenance)
     write_summary_csv(out / "summary.csv", rows)
-    claims = evaluate_claims(outputs)
+    claims = evaluate_claims(outputs, checks=doubled_outputs(out))
     write_summary_md(out / "summary.md", summary_markdown(rows, provenance=provenance, claims=claims))
     errors = [r for r in runs if r.state == "error"]
     if errors:

@@ -6,10 +6,11 @@ scenarios, on the held-out seed:
 - ``ch5-uncertain-below`` / ``ch5-uncertain-above``: ``A*`` is searched again (docs/model.md, Stability
   criterion and A*; the scenario's ``[uncertain]`` settings) for the tuned ``a_star_controller``, and both
   tuned controllers run at ``amplitude_factor · A*``; written as ``<scenario>-tuned``;
-- ``ch5-stability-map``: the largest tolerated amplitude at the default frequencies (multiplier 1) of
-  each tuned controller, as the smallest unstable amplitude found by the same bisection over the map's
-  amplitude range (None: stable up to its largest amplitude); written as ``ch5-stability-map-tuned``
-  (``smallest_unstable_A_at_m1`` per variant; the map's other counts are not computed for tuned gains).
+- ``ch5-stability-map``: the map's whole amplitude × frequency grid at each tuned controller's gains:
+  the number of stable points and the smallest unstable amplitude at the default frequencies
+  (multiplier 1; None: stable up to the map's largest amplitude), read off the grid exactly as for the
+  thesis gains; written as ``ch5-stability-map-tuned`` (``stable``, ``smallest_unstable_A_at_m1`` per
+  variant).
 """
 
 from __future__ import annotations
@@ -64,18 +65,38 @@ def uncertain_tuned(name: str, tuned: Mapping[str, dict[str, Any]], seed_offset:
 
 
 def map_tuned(tuned: Mapping[str, dict[str, Any]], seed_offset: int) -> dict[str, dict[str, Any]]:
-    """Smallest unstable amplitude at multiplier 1 of each tuned controller (None: stable over the map's range)."""
-    from ..analysis.stability import find_a_star
+    """Run the stability map's grid at each controller's tuned gains: stable-point count, boundary at m = 1.
+
+    Every point of the map's amplitude × frequency-multiplier grid (the scenario's
+    ``[stability_map]`` settings) is run at the tuned gains on the held-out seed, as the map itself
+    is run at the thesis gains, so both columns of the report count the same grid.
+
+    Returns:
+        Variant -> ``runs``, ``stable`` (number of stable grid points), ``smallest_unstable_A_at_m1``
+        and ``smallest_unstable_A_any_m`` (None: every tested amplitude was stable).
+
+    """
+    import numpy as np
+
+    from ..analysis.stability import boundaries, stability_map
 
     scn = load_scenario(MAP)
     opts = scn.options()
-    out: dict[str, dict[str, Any]] = {}
+    configs = {}
     for v in CONTROLLERS:
         seed = int(scn.resolve(v).get("sim", {}).get("seed", 0)) + seed_offset
-        cfg = scn.validate(v, {**tuned[v], "sim.seed": seed})
-        search = find_a_star(cfg, controller=cfg.inner.controller, a_min=opts.amplitude_min,
-                             a_max=opts.amplitude_max)  # fmt: skip
-        out[v] = {"status": "ok", "smallest_unstable_A_at_m1": search.a_star}
+        configs[v] = scn.validate(v, {**tuned[v], "sim.seed": seed})
+    amplitudes = np.geomspace(opts.amplitude_min, opts.amplitude_max, opts.n_amplitudes).tolist()
+    table = stability_map(configs, amplitudes=amplitudes, multipliers=list(opts.frequency_multipliers))
+    bounds = boundaries(table)
+    out: dict[str, dict[str, Any]] = {}
+    for v in CONTROLLERS:
+        own = table[table["controller"] == v]
+        out[v] = {
+            "status": "ok", "runs": len(own), "stable": int(own["stable"].sum()),
+            "smallest_unstable_A_at_m1": bounds[v].get("1"),
+            "smallest_unstable_A_any_m": min((a for a in bounds[v].values() if a is not None), default=None),
+        }  # fmt: skip
     return out
 
 
@@ -106,13 +127,18 @@ def write_robustness(out: Path, tuned: Mapping[str, dict[str, Any]], seed_offset
 
 
 def doubled_robustness(tuned: Mapping[str, dict[str, Any]], seed_offset: int, chosen: set[str]) -> dict[str, Any]:
-    """Return the same quantities at the doubled budget's gains (recorded in ``tuning.json`` only)."""
+    """Return the same quantities at the doubled budget's gains (recorded in ``tuning.json`` only).
+
+    The report reads them from there to say whether each each-tuned verdict survives a doubled
+    budget (:mod:`iicontrol.report.each_tuned`): per uncertain scenario its ``A_star``, ``amplitude``
+    and every variant's ``metrics``; for the map, :func:`map_tuned`'s record.
+    """
     record: dict[str, Any] = {}
     for name in UNCERTAIN:
         if name in chosen:
             results, extra = uncertain_tuned(name, tuned, seed_offset)
             record[name] = {**extra, "status": {v: r.metrics["status"] for v, r in results.items()},
-                            "pos_err_rms": {v: r.metrics.get("pos_err_rms") for v, r in results.items()}}  # fmt: skip
+                            "metrics": {v: r.metrics for v, r in results.items()}}  # fmt: skip
     if MAP in chosen:
         record[MAP] = map_tuned(tuned, seed_offset)
     return record

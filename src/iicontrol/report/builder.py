@@ -34,6 +34,7 @@ from . import html as h
 from .claim_types import tuning_phrase
 from .claims import ClaimResult, TuningResult, evaluate_claims, fmt_number
 from .collect import ScenarioOutput, collect_outputs, read_json, read_table
+from .each_tuned import doubled_outputs, read_tuning, tuning_section
 from .markdown import cite_relative_links, markdown_to_html
 from .provenance import collect_provenance
 from .quantities import labelled, lookup, unit_of, with_unit
@@ -181,12 +182,14 @@ CLAIMS_LEGEND = (
     "<em>no difference</em>: a tie at every one; <em>depends on tuning</em>: otherwise, and the line under the "
     "verdict says which tuning gave what; <em>not run</em> / <em>not comparable</em>: nothing measured. "
     "A run that ends <code>ok</code> beats one that diverged, whatever the metric; of two diverged runs the "
-    "later divergence is better. Values carry their units (docs/quantities.md)."
+    "later divergence is better. Each controller's own tuning is checked by the same tuning at twice the "
+    "budget, shown beside it; that check does not enter the verdict, and the verdict cell says whether the "
+    "each-tuned result survives it. Values carry their units (docs/quantities.md)."
 )
 """The claims section's legend: the verdict rules of :mod:`iicontrol.report.claims`."""
 
 
-def _claims(claims: Sequence[ClaimResult]) -> str:
+def _claims(claims: Sequence[ClaimResult], tuning: str = "") -> str:
     rows = []
     for c in claims:
         desc = f'<strong>{h.esc(c.text)}</strong><br><span class="muted">'
@@ -201,6 +204,8 @@ def _claims(claims: Sequence[ClaimResult]) -> str:
         verdict = h.badge(c.verdict, f"v-{h.slug(c.verdict)}")
         if c.detail:
             verdict += f'<br><span class="muted detail">{h.esc(c.detail)}</span>'
+        if c.budget_check:
+            verdict += f'<br><span class="budget-check">each tuned: {h.esc(c.budget_check)}</span>'
         rows.append([desc, metric, measured, verdict])
     tally: dict[str, int] = {}
     for c in claims:
@@ -209,7 +214,7 @@ def _claims(claims: Sequence[ClaimResult]) -> str:
     legend = f'<p class="note legend" id="claims-legend">{CLAIMS_LEGEND}</p>'
     return (
         '<section class="part" id="claims"><h2>Thesis claims beside our '
-        f"measurements</h2><p>{counts}</p>{legend}"
+        f"measurements</h2><p>{counts}</p>{legend}{tuning}"
         + h.table(["claim", "metric [unit]", "measured at each tuning", "verdict"], rows, raw=True, cls="claims")
         + "</section>"
     )
@@ -483,7 +488,8 @@ def build_report(
 
         js = plotly_js()
     use_views = js is not None
-    claims = evaluate_claims(outputs)
+    tuning = read_tuning(out)
+    claims = evaluate_claims(outputs, checks=doubled_outputs(out, tuning))
     prov = read_json(out / "provenance.json")
     commit = prov.get("git_commit") or collect_provenance().get("git_commit")
     subtitle = h.esc(
@@ -497,7 +503,7 @@ def build_report(
         nav.append(("chapter-other", "Other"))
     nav += [("sensitivity", "Sensitivity"), ("quantities", "Quantities"), ("errata", "Errata")]
     nav += [("provenance", "Provenance")]
-    body = [_overview(out, outputs), _claims(claims)]
+    body = [_overview(out, outputs), _claims(claims, tuning_section(tuning))]
     body += [_chapter(c, t, outputs, use_views) for c, t in CHAPTERS.items()]
     if others:
         blocks = "".join(_scenario_block(o, use_views) for o in others)

@@ -21,8 +21,17 @@ MATCHED = "matched"
 """Label of the matched tuning: runs ``<variant>-matched`` or scenario ``<scenario>-matched``."""
 EACH_TUNED = "each tuned"
 """Label of the tuning where each controller is tuned on its own: runs ``<variant>-tuned`` or ``<scenario>-tuned``."""
-SUFFIXES = {MATCHED: "matched", EACH_TUNED: "tuned"}
+EACH_TUNED_DOUBLED = "each tuned, doubled budget"
+"""Label of the check of the each-tuned tuning: every controller tuned again with twice the budget.
+
+Runs ``<variant>-tuned-2x`` or ``<scenario>-tuned-2x`` (the report builds them from ``tuning.json``).
+It is a check, not a tuning of its own: it never enters the verdict (:data:`CHECKS`); the report says
+whether the each-tuned state survives it (:func:`budget_check`).
+"""
+SUFFIXES = {MATCHED: "matched", EACH_TUNED: "tuned", EACH_TUNED_DOUBLED: "tuned-2x"}
 """Run-name suffix of each tuning beyond the thesis's."""
+CHECKS = {EACH_TUNED_DOUBLED: EACH_TUNED}
+"""Check label -> the tuning it checks; checks are measured and shown but do not enter the verdict."""
 
 VERDICTS = (
     "confirmed",
@@ -138,7 +147,36 @@ def tuning_phrase(label: str) -> str:
         return f"{label} tuning"
     if label == EACH_TUNED:
         return "each controller's own tuning"
+    if label == EACH_TUNED_DOUBLED:
+        return "each controller's own tuning at twice the budget (check)"
     return label
+
+
+def budget_check(tunings: Sequence[Any]) -> str:
+    """Say whether the each-tuned state survives the doubled-budget check; ``""`` when there is nothing to say.
+
+    Args:
+        tunings: Tuning results, each with a ``label`` and a ``state``.
+
+    Returns:
+        ``survives a doubled budget (holds again)``, ``does not survive a doubled budget (holds, then
+        refuted; the verdict would read ...)``, ``doubled budget not run`` (each tuned measured, the
+        check missing), or ``""`` when the each-tuned tuning itself was not measured.
+
+    """
+    by_label = {t.label: t for t in tunings}
+    once, twice = by_label.get(EACH_TUNED), by_label.get(EACH_TUNED_DOUBLED)
+    if once is None or once.state not in MEASURED_STATES:
+        return ""
+    if twice is None or twice.state not in MEASURED_STATES:
+        return "doubled budget not run"
+    if twice.state == once.state:
+        return f"survives a doubled budget ({STATE_WORDS[twice.state]} again)"
+    states = [twice.state if t.label == EACH_TUNED else t.state for t in tunings if t.label not in CHECKS]
+    return (
+        f"does not survive a doubled budget ({STATE_WORDS[once.state]}, then {STATE_WORDS[twice.state]}; "
+        f"the verdict would read {verdict_of(states)})"
+    )
 
 
 def _join(phrases: list[str]) -> str:
@@ -153,11 +191,13 @@ def verdict_detail(tunings: Sequence[Any]) -> str:
             ``not comparable``, ``not run``).
 
     Measured tunings are grouped by outcome in the order they first appear; tunings not run or
-    not comparable are listed after a semicolon.
+    not comparable are listed after a semicolon. Checks (:data:`CHECKS`) are left out.
 
     """
     groups: dict[str, list[str]] = {}
     for t in tunings:
+        if t.label in CHECKS:
+            continue
         groups.setdefault(t.state, []).append(tuning_phrase(t.label))
     parts = [f"{STATE_WORDS[state]} at {_join(names)}" for state, names in groups.items() if state in STATE_WORDS]
     rest = [f"{state}: {_join(names)}" for state, names in groups.items() if state not in STATE_WORDS]

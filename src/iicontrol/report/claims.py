@@ -59,7 +59,19 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from .claim_types import MEASURED_STATES, THESIS, TIE_RTOL, VERDICTS, Claim, Ref, Tuning, verdict_detail, verdict_of
+from .claim_types import (
+    CHECKS,
+    MEASURED_STATES,
+    THESIS,
+    TIE_RTOL,
+    VERDICTS,
+    Claim,
+    Ref,
+    Tuning,
+    budget_check,
+    verdict_detail,
+    verdict_of,
+)
 from .collect import ScenarioOutput
 from .quantities import unit_of, with_unit
 from .thesis_claims import builtin_claims
@@ -139,6 +151,8 @@ class ClaimResult:
         source: ``built-in`` or the scenario whose ``summary.json`` wrote it.
         detail: What was measured at which tuning (:func:`verdict_detail`).
         unit: Unit of the metric.
+        budget_check: Whether the each-tuned state survives the doubled-budget check
+            (:func:`~iicontrol.report.claim_types.budget_check`; ``""``: nothing to check).
 
     """
 
@@ -152,6 +166,7 @@ class ClaimResult:
     source: str = "built-in"
     detail: str = ""
     unit: str = ""
+    budget_check: str = ""
 
     @property
     def runs(self) -> list[str]:
@@ -342,12 +357,17 @@ def _evaluate_bound(claim: Claim, outputs: Mapping[str, ScenarioOutput]) -> list
 
 
 def _decide(result: ClaimResult, fallback: str | None = None) -> ClaimResult:
-    """Set the verdict and its detail from the tunings (``fallback``: a runner's verdict, if none was measured)."""
-    states = [t.state for t in result.tunings]
+    """Set the verdict, its detail and the budget check from the tunings.
+
+    ``fallback``: a runner's verdict, used if no tuning was measured. Checks (the doubled-budget
+    tuning, :data:`~iicontrol.report.claim_types.CHECKS`) do not enter the verdict.
+    """
+    states = [t.state for t in result.tunings if t.label not in CHECKS]
     verdict = verdict_of(states)
     if fallback in VERDICTS and not any(s in MEASURED_STATES for s in states):
         verdict = str(fallback)
     result.verdict, result.detail = verdict, verdict_detail(result.tunings)
+    result.budget_check = budget_check(result.tunings)
     return result
 
 
@@ -507,13 +527,17 @@ def _with_builtin_tunings(written: ClaimResult, builtin: ClaimResult) -> ClaimRe
 
 
 def evaluate_claims(
-    outputs: Sequence[ScenarioOutput], claims: Sequence[Claim] | None = None
+    outputs: Sequence[ScenarioOutput],
+    claims: Sequence[Claim] | None = None,
+    checks: Sequence[ScenarioOutput] = (),
 ) -> list[ClaimResult]:
     """Build the claims table: built-in claims, each replaced by the runner-written claim it names.
 
     Args:
         outputs: Collected scenario outputs.
         claims: Claims to check (default :func:`iicontrol.report.thesis_claims.builtin_claims`).
+        checks: Outputs that only the checks read, not shown as scenarios: the doubled-budget runs
+            (:func:`iicontrol.report.each_tuned.doubled_outputs`).
 
     Returns:
         One :class:`ClaimResult` per claim, in the built-in order; a runner-written claim
@@ -521,7 +545,7 @@ def evaluate_claims(
         other runner-written claims follow.
 
     """
-    by_name = {o.name: o for o in outputs}
+    by_name = {o.name: o for o in [*checks, *outputs]}
     written = [c for o in outputs for c in parse_runner_claims(o)]
     by_id = {c.id: c for c in written}
     results: list[ClaimResult] = []

@@ -46,7 +46,9 @@ CLAIMS_LEGEND_MD = (
     "Verdicts read only the tunings that were measured: *confirmed* (holds at every one), *refuted* (fails at "
     "every one), *no difference* (equal within 1 % at every one), *depends on tuning* (otherwise; the verdict "
     "says which tuning gave what), *not run* / *not comparable* (nothing measured). A tuning not yet run never "
-    "changes the verdict. Values carry their units (docs/quantities.md)."
+    "changes the verdict. Each controller's own tuning is checked by the same tuning at twice the budget, which "
+    "does not enter the verdict; the verdict says whether the each-tuned result survives it. Values carry their "
+    "units (docs/quantities.md)."
 )
 """The verdict legend of ``summary.md`` (the rules of :mod:`iicontrol.report.claims`)."""
 
@@ -222,6 +224,7 @@ def summary_markdown(
             ) or "—"
             metric = f"`{c.metric}` [{c.unit}]" if c.unit else f"`{c.metric}`"
             verdict = f"**{c.verdict}**" + (f": {c.detail}" if c.detail else "")
+            verdict += f"; each tuned {c.budget_check}" if c.budget_check else ""
             lines.append(
                 f"| {_md_cell(c.text)} | {_md_cell(c.thesis)} | {_md_cell(metric)} | {_md_cell(verdict)} | "
                 f"{_md_cell(measured)} |"

@@ -13,7 +13,9 @@ bound we read into the words. The tunings:
   error-decay rate; chapter 7: the L1 reference system with the I&I poles; chapter 8: the I&I
   target equal to the L1 reference system;
 - *each tuned* (chapters 5 to 7): every controller tuned on its own (``<variant>-tuned`` or
-  ``<scenario>-tuned``); not run until those variants exist.
+  ``<scenario>-tuned``); not run until those variants exist. It is checked by the same tuning at twice
+  the budget (``<scenario>-tuned-2x``, built from ``tuning.json`` by :mod:`.each_tuned`), which the
+  report shows beside it and which does not enter the verdict.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from .claim_types import EACH_TUNED, MATCHED, SUFFIXES, THESIS, Claim, Ref, RunTuning, Tuning
+from .claim_types import EACH_TUNED, EACH_TUNED_DOUBLED, MATCHED, SUFFIXES, THESIS, Claim, Ref, RunTuning, Tuning
 
 
 def _renamed(refs: Sequence[Ref], label: str) -> tuple[Ref, ...]:
@@ -40,8 +42,8 @@ def _tunings(scn: str, claimed: Sequence[str], versus: Sequence[str], labels: Se
 
 
 def _pair(scn: str, claimed: Sequence[str], versus: Sequence[str]) -> tuple[Tuning, ...]:
-    """Thesis, matched and each-tuned tunings (chapters 5 to 7)."""
-    return _tunings(scn, claimed, versus, (MATCHED, EACH_TUNED))
+    """Thesis, matched and each-tuned tunings (chapters 5 to 7), then the each-tuned doubled-budget check."""
+    return _tunings(scn, claimed, versus, (MATCHED, EACH_TUNED, EACH_TUNED_DOUBLED))
 
 
 def _run_tunings(runs: Sequence[Sequence[Ref]], labels: Sequence[str]) -> tuple[RunTuning, ...]:
@@ -107,7 +109,7 @@ def builtin_claims() -> list[Claim]:
             metric="pos_err_max_20_30",
             kind="bound",
             runs=nominal,
-            run_tunings=_run_tunings(nominal, (MATCHED, EACH_TUNED)),
+            run_tunings=_run_tunings(nominal, (MATCHED, EACH_TUNED, EACH_TUNED_DOUBLED)),
             bound=0.01,
             note="'accurately' read as a maximum position error below 1 cm over t in [20, 30] s",
         ),
@@ -176,7 +178,7 @@ def builtin_claims() -> list[Claim]:
             metric="vel_est_err_mean",
             kind="bound",
             runs=observer,
-            run_tunings=_run_tunings(observer, (EACH_TUNED,)),
+            run_tunings=_run_tunings(observer, (EACH_TUNED, EACH_TUNED_DOUBLED)),
             bound=0.01,
             aggregate="maxabs",
             note=(
@@ -200,7 +202,7 @@ def builtin_claims() -> list[Claim]:
             metric="pos_err_max_20_30",
             kind="bound",
             runs=adaptive,
-            run_tunings=_run_tunings(adaptive, (MATCHED, EACH_TUNED)),
+            run_tunings=_run_tunings(adaptive, (MATCHED, EACH_TUNED, EACH_TUNED_DOUBLED)),
             bound=0.05,
             note="'acceptable' read as a maximum position error below 5 cm over t in [20, 30] s",
         ),

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from iicontrol.api import load_scenario
-from iicontrol.report.claim_types import EACH_TUNED, MATCHED, Claim, RunTuning, Tuning
+from iicontrol.report.claim_types import EACH_TUNED, EACH_TUNED_DOUBLED, MATCHED, Claim, RunTuning, Tuning
 from iicontrol.report.claims import evaluate_claim, evaluate_claims, verdict_detail, verdict_of
 from iicontrol.report.collect import ScenarioOutput
 from iicontrol.report.thesis_claims import builtin_claims
@@ -184,7 +184,7 @@ def test_runner_claims_take_the_place_of_the_builtin_claim_and_keep_its_other_tu
     assert ids.count("ch6-variance") == 1 and "ch6-mean" in ids
     own = results[ids.index("ch6-variance")]
     assert own.source == "ch6-observers" and own.verdict == "refuted"
-    assert [t.label for t in own.tunings] == ["thesis", "matched", EACH_TUNED]  # the built-in third tuning
+    assert [t.label for t in own.tunings] == ["thesis", "matched", EACH_TUNED, EACH_TUNED_DOUBLED]  # built-in ones
     assert own.tunings[0].text == "ii: 0.05 m/s vs luenberger: 0.002 m/s (reversed)"
     assert own.detail.endswith("not run: each controller's own tuning")
 
@@ -212,10 +212,11 @@ def test_runner_claims_in_block_and_comparison_shapes():
     by_id = {r.id: r for r in results}
     assert "ch6-variance" not in by_id and "ch7-smoothness" not in by_id
     ch6 = by_id["ch6-observer-variance"]
-    assert [t.label for t in ch6.tunings] == ["thesis", "matched", EACH_TUNED] and ch6.verdict == "depends on tuning"
+    assert [t.label for t in ch6.tunings] == ["thesis", "matched", EACH_TUNED, EACH_TUNED_DOUBLED]
+    assert ch6.verdict == "depends on tuning"
     ch7 = by_id["ch7-l1-smoother"]
-    assert [t.label for t in ch7.tunings] == ["thesis-style", "equal poles", EACH_TUNED]  # matched is covered
-    assert [t.holds for t in ch7.tunings] == [True, False, None]
+    assert [t.label for t in ch7.tunings] == ["thesis-style", "equal poles", EACH_TUNED, EACH_TUNED_DOUBLED]
+    assert [t.holds for t in ch7.tunings] == [True, False, None, None]  # matched is covered
     assert ch7.detail == "holds at thesis-style, refuted at equal poles; not run: each controller's own tuning"
 
 
@@ -223,12 +224,13 @@ def test_every_chapter_5_to_7_claim_has_the_each_tuned_tuning():
     for claim in builtin_claims():
         labels = [t.label for t in claim.tunings] or ["thesis", *(t.label for t in claim.run_tunings)]
         if claim.id.startswith(("ch5", "ch6", "ch7")):
-            assert labels[-1] == EACH_TUNED, claim.id
-            refs = [r for t in claim.tunings if t.label == EACH_TUNED for r in (*t.claimed, *t.versus)]
-            refs += [r for t in claim.run_tunings if t.label == EACH_TUNED for group in t.runs for r in group]
-            assert refs and all(v.endswith("-tuned") or s.endswith("-tuned") for s, v in refs), claim.id
+            assert labels[-2:] == [EACH_TUNED, EACH_TUNED_DOUBLED], claim.id
+            for label, suffix in ((EACH_TUNED, "-tuned"), (EACH_TUNED_DOUBLED, "-tuned-2x")):
+                refs = [r for t in claim.tunings if t.label == label for r in (*t.claimed, *t.versus)]
+                refs += [r for t in claim.run_tunings if t.label == label for group in t.runs for r in group]
+                assert refs and all(v.endswith(suffix) or s.endswith(suffix) for s, v in refs), claim.id
         else:
-            assert EACH_TUNED not in labels, claim.id
+            assert EACH_TUNED not in labels and EACH_TUNED_DOUBLED not in labels, claim.id
 
 
 def test_chapter5_matched_backstepping_has_the_ii_error_poles():

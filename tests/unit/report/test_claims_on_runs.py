@@ -107,7 +107,7 @@ def test_chapter6_variance_and_mean_follow_the_runs(out, claims):
     mean_std = lambda m: sum(m["vel_est_err_std"]) / 3  # noqa: E731 - the claim's metric: mean over the axes
     states = [_state(mean_std(ii), mean_std(lu)), _state(matched["claimed"]["value"], matched["versus"]["value"])]
     variance = claims["ch6-observer-variance"]
-    assert [t.state for t in variance.tunings] == [*states, "not run"]  # + each tuned, not run
+    assert [t.state for t in variance.tunings] == [*states, "not run", "not run"]  # + each tuned and its check
     assert variance.verdict == _verdict(states) and variance.source == "ch6-observers"
     assert f"{mean_std(ii):.4g} m/s" in variance.tunings[0].text
     worst = max(abs(v) for v in ii["vel_est_err_mean"])
@@ -129,11 +129,12 @@ def test_chapter7_smoothness_and_tracking_follow_the_runs(out, claims):
     ]
     smooth = claims["ch7-l1-smoother"]
     assert [t.state for t in smooth.tunings][: len(states)] == states
-    assert smooth.tunings[-1].label == "each tuned" and smooth.tunings[-1].state == "not run"
+    assert [(t.label, t.state) for t in smooth.tunings[-2:]] == [("each tuned", "not run"),
+                                                                 ("each tuned, doubled budget", "not run")]
     assert smooth.verdict == _verdict(states)
     tracking = claims["ch7-tracking"]  # pos_err_max_20_30 needs runs of at least 30 s
     assert tracking.verdict == "not comparable"
-    assert [t.label for t in tracking.tunings] == ["thesis", "matched", "each tuned"]
+    assert [t.label for t in tracking.tunings] == ["thesis", "matched", "each tuned", "each tuned, doubled budget"]
 
 
 def _column(table, name: str) -> list[str]:
