@@ -142,6 +142,16 @@ def _process_wall(cmd: list[str], env: dict) -> tuple[float, str]:
     return time.perf_counter() - t0, r.stderr
 
 
+def _process_cpu(cmd: list[str], env: dict) -> tuple[float, float]:
+    """Wall and CPU seconds (user + system, the process and its figure workers) of one run of ``cmd``."""
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    wall, _ = _process_wall(cmd, env)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+
+
 def start_times(repeats: int = 5) -> dict:
     """Cold start: ``iicontrol run ch5-nominal`` on an empty numba cache; warm start: median of ``repeats``.
 
@@ -163,7 +173,8 @@ def start_times(repeats: int = 5) -> dict:
         env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / "cache")}
         cold, err = _process_wall([*_CLI, "--out", str(Path(tmp) / "cold")], env)
         found = re.search(r"compiled the kernels in ([0-9.]+) s", err)
-        warm = [_process_wall([*_CLI, *_WARM, "--out", str(Path(tmp) / f"warm{k}")], env)[0] for k in range(repeats)]
+        warm_cpu = [_process_cpu([*_CLI, *_WARM, "--out", str(Path(tmp) / f"warm{k}")], env) for k in range(repeats)]
+        warm = [wall for wall, _ in warm_cpu]
         memory = [_process_wall([sys.executable, "-c", _IN_MEMORY], env)[0] for _ in range(repeats)]
     warm_s = statistics.median(warm) - sim_s
     return {
@@ -173,13 +184,15 @@ def start_times(repeats: int = 5) -> dict:
             "cold_compile_s": float(found.group(1)) if found else None,
             "cold_notice_printed": "compiling the simulation kernels" in err,
             "warm_process_walls_s": warm,
+            "warm_process_cpu_s": [cpu for _, cpu in warm_cpu],
             "sim_s": sim_s,
             "warm_in_memory_s": statistics.median(memory) - sim_s,
             "outputs_s": statistics.median(warm) - statistics.median(memory),
             "note": "cold: `iicontrol run ch5-nominal` (both variants, files and figures) on an empty cache, whole "
             "process; warm: median of whole `iicontrol run ch5-nominal --set sim.duration=1 --variant ii` "
             "processes minus the 1 s simulation; outputs_s: files and figures (warm CLI minus the same run "
-            "in memory through api.run_scenario)",
+            "in memory through api.run_scenario); warm_process_cpu_s: user + system seconds of each warm process "
+            "with its figure workers (less dependent on the machine's load than the wall time)",
         },
     }
 

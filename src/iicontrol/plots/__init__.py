@@ -20,7 +20,9 @@ package is cheap):
 
 Every figure is written as PNG and SVG, atomically and deterministically. Each controller
 has one colour in every figure and each run on a figure its own line style; long time series
-get a second panel with the first 1.5 s (:mod:`iicontrol.plots._common`).
+get a second panel with the first 1.5 s (:mod:`iicontrol.plots._common`). The figures of a
+set are drawn over the cores, one process per figure, with the same files as one after
+another (:mod:`iicontrol.plots._parallel`).
 
 The package draws anything with ``name``, ``config``, ``columns`` and ``metrics`` and imports
 nothing of the simulators (``sim/``, ``quadrotor/``, ``drilling/``), so that

@@ -44,6 +44,8 @@ _RC = {
     "legend.fontsize": "small",
     "axes.titlesize": "medium",
     "axes.formatter.useoffset": False,
+    "figure.autolayout": False,
+    "figure.constrained_layout.use": False,
 }
 
 _COLOURS = (
@@ -210,17 +212,18 @@ def figure(nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float] = (8.
     with matplotlib.rc_context(_RC):
         fig = Figure(figsize=figsize, layout="constrained")
         FigureCanvasAgg(fig)
-        try:
-            yield fig
-        finally:
-            fig.clear()
+        yield fig  # not cleared afterwards (that resets every axes): no registry holds it, it is garbage once saved
 
 
 def save_figure(fig: Any, path_stem: Path) -> list[Path]:
     """Save ``fig`` as ``<path_stem>.png`` and ``<path_stem>.svg``, each atomically.
 
     Each file is written under a temporary name in the target directory and
-    renamed into place, so a reader never sees a half-written figure.
+    renamed into place, so a reader never sees a half-written figure. The
+    figure's layout is solved once, at the PNG's resolution (as saving the PNG
+    would solve it), and kept for both files; with the layout already solved,
+    each file is drawn once (``savefig`` draws a figure that has a layout engine
+    twice: once to solve it, once to write it).
 
     Args:
         fig: The figure to save.
@@ -231,6 +234,15 @@ def save_figure(fig: Any, path_stem: Path) -> list[Path]:
 
     """
     path_stem = Path(path_stem)
+    engine = fig.get_layout_engine()
+    if engine is not None:
+        screen_dpi = fig.dpi
+        fig.dpi = PNG_DPI
+        try:
+            engine.execute(fig)
+        finally:
+            fig.dpi = screen_dpi
+        fig.set_layout_engine(None)  # None, not "none": a placeholder engine would still make savefig draw twice
     written = []
     for fmt, kwargs in (
         ("png", {"dpi": PNG_DPI, "metadata": {"Software": None}}),
@@ -240,8 +252,6 @@ def save_figure(fig: Any, path_stem: Path) -> list[Path]:
         with atomic_write_path(target) as tmp:
             fig.savefig(tmp, format=fmt, **kwargs)
         written.append(target)
-        # The constrained layout was solved while drawing the PNG; keep it for the SVG.
-        fig.set_layout_engine("none")
     return written
 
 

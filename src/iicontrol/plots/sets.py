@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from . import quadrotor as q
+from ._parallel import FigureJob, draw_jobs
 from .captions import caption
 
 FigureFunction = Callable[[Mapping[str, Any], Path, str], list[Path]]
@@ -75,11 +76,24 @@ SETS: dict[str, tuple[str, ...]] = {
 }
 """Set name -> the figure stems it writes, in order."""
 
+FIGURE_WEIGHTS: dict[str, float] = {
+    "control_inputs": 4.0,
+    "rotor_forces": 4.0,
+    "parameter_estimates": 4.0,
+    "euler_angles": 3.0,
+    "estimation_error": 3.0,
+    "path_3d": 2.0,
+}
+"""Relative drawing cost of a figure (others: 1), so that the dearest are started first over the cores."""
+
 
 def draw_figures(
     runs: Mapping[str, Any], figures_dir: str | Path, title: str, stems: Sequence[str]
 ) -> list[Path]:
     """Draw the figures ``stems`` (keys of :data:`FIGURES`) of ``runs`` into ``figures_dir``.
+
+    The figures are drawn over the cores (:func:`~iicontrol.plots._parallel.draw_jobs`); the files
+    are the same as when drawn one after another.
 
     Args:
         runs: Variant name -> run (``.columns``, ``.metrics``).
@@ -95,17 +109,30 @@ def draw_figures(
         KeyError: If a stem is not a known figure.
 
     """
+    return [path for paths in draw_jobs(figure_jobs(runs, figures_dir, title, stems)) for path in paths]
+
+
+def figure_jobs(
+    runs: Mapping[str, Any], figures_dir: str | Path, title: str, stems: Sequence[str]
+) -> list[FigureJob]:
+    """Return the figures :func:`draw_figures` draws, one job per stem (``figures_dir`` is created).
+
+    Raises:
+        KeyError: If a stem is not a known figure.
+
+    """
     unknown = [s for s in stems if s not in FIGURES]
     if unknown:
         raise KeyError(f"unknown figure {unknown[0]!r}; figures are: {', '.join(FIGURES)}")
     figures_dir = Path(figures_dir)
     figures_dir.mkdir(parents=True, exist_ok=True)
-    written: list[Path] = []
     scenario = scenario_of(runs)
+    jobs = []
     for stem in stems:
         heading = f"{title}: {FIGURE_TITLES[stem]}" if title else FIGURE_TITLES[stem]
-        written += FIGURES[stem](runs, figures_dir / stem, caption(scenario, stem, heading, list(runs)))
-    return written
+        args = (runs, figures_dir / stem, caption(scenario, stem, heading, list(runs)))
+        jobs.append(FigureJob(FIGURES[stem], args, FIGURE_WEIGHTS.get(stem, 1.0)))
+    return jobs
 
 
 def scenario_of(runs: Mapping[str, Any]) -> str | None:
