@@ -299,3 +299,160 @@ def run_batch(X0, PRM, OPT, table, half_dt, dt, n_steps, A, bw, cc, sampled, sav
         run_element(
             X0[b], PRM[b], OPT[b], table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every, TS[b], MET[b]
         )
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _integrate_group(
+    X, XS, KS, LOG, SLOG, inps, works, PREV, nxs, alive, rows, dt, n_steps, A, bw, cc, sampled, save_every, TS, MET
+):  # fmt: skip
+    """:func:`_integrate` for the K elements of a group in lockstep (the same operations per element, in order)."""
+    ns = bw.shape[0]
+    K = X.shape[0]
+    n_save = TS.shape[1]
+    for e in range(K):
+        rows[e] = 0
+        opt = inps[e].opt
+        nxs[e] = X.shape[1] if opt[O.observer] != ObserverKind.NONE else S.CTRL + STATE_SIZES[opt[O.controller]]
+        alive[e] = True
+        for i in range(X.shape[1]):
+            XS[e, i] = X[e, i]
+    next_save = 0
+    n_alive = K
+    for n in range(n_steps + 1):
+        t = n * dt
+        for e in range(K):
+            if not alive[e]:
+                continue
+            inp = inps[e]
+            work = works[e]
+            prm, opt = inp.prm, inp.opt
+            x, log, met = X[e], LOG[e], MET[e]
+            work.hold[4] = 0.0
+            closed_loop_rhs(t, t, x, inp, work, KS[e, 0], log, bool(True))  # noqa: UP018
+            e_pos = accumulate_metrics(n, t, dt, log, PREV[e], met, prm[P.run + LL.duration], opt[O.observer])
+            code = divergence_code(x, log, prm, e_pos)
+            if n == next_save or code != ExitStatus.OK:
+                if rows[e] < n_save and (code != ExitStatus.NON_FINITE):
+                    for i in range(LOG_SIZE):
+                        TS[e, rows[e], i] = log[i]
+                    rows[e] += 1
+            met[M.steps] = n
+            if code != ExitStatus.OK:
+                met[M.status] = code.value
+                met[M.diverged_at] = t
+                met[M.t_end] = t
+                met[M.rows] = rows[e]
+                alive[e] = False
+                n_alive -= 1
+            elif n == n_steps:
+                met[M.t_end] = t
+                met[M.rows] = rows[e]
+                alive[e] = False
+                n_alive -= 1
+            elif sampled:
+                work.hold[4] = 1.0
+        if n == next_save:
+            next_save += save_every
+        if n_alive == 0:
+            break
+        for s in range(1, ns):
+            ts = t + cc[s] * dt
+            th = t + cc[s] * dt * (1.0 - 1e-6)
+            for e in range(K):
+                if alive[e]:
+                    stage_state(X[e], KS[e], A, s, dt, nxs[e], XS[e])
+                    closed_loop_rhs(ts, th, XS[e], inps[e], works[e], KS[e, s], SLOG[e], bool(False))  # noqa: UP018
+        for e in range(K):
+            if alive[e]:
+                combine(X[e], KS[e], bw, dt, nxs[e], XS[e])
+                if inps[e].opt[O.attitude_model] == AttitudeModel.QUATERNION:
+                    renormalise_quaternion(X[e])
+
+
+@njit(cache=True, error_model="numpy")
+def _element_inputs(x0, prm, opt, table, half_dt, x, met, log, scratch):
+    """Set the initial state ``x`` and metrics of one element as :func:`run_element` does; return its inputs."""
+    for i in range(x0.shape[0]):
+        x[i] = x0[i]
+    up, kinds = block_view(prm, P.uncertainty), block_view(opt, O.uncertainty_kind)
+    knots = uncertainty_knots(up, kinds, opt[O.seed], prm[P.run + LL.duration])
+    wind = wind_knots(block_view(prm, P.wind), opt[O.wind], opt[O.seed], prm[P.run + LL.duration])
+    inp = LoopInputs(prm, opt, knots, table, half_dt, wind)
+    for i in range(METRIC_SIZE):
+        met[i] = 0.0
+    met[M.rotor_force_min] = np.inf
+    met[M.rotor_force_max] = -np.inf
+    met[M.pos_err_max_20_30] = -1.0
+    met[M.diverged_at] = np.nan
+    initialise(x, inp, LoopWork(np.zeros(5), np.zeros(N_PLANT)), scratch, log)
+    return inp
+
+
+@njit(cache=True, error_model="numpy")
+def run_pair(X0, PRM, OPT, b, table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every, TS, MET):
+    """Elements ``b`` and ``b + 1`` in lockstep (:func:`_integrate_group` with K = 2)."""
+    ns, nx = bw.shape[0], X0.shape[1]
+    X = np.zeros((2, nx))
+    XS = np.zeros((2, nx))
+    KS = np.zeros((2, ns, nx))
+    LOG = np.zeros((2, LOG_SIZE))
+    SLOG = np.zeros((2, LOG_SIZE))
+    PREV = np.zeros((2, 8))
+    ia = _element_inputs(X0[b], PRM[b], OPT[b], table, half_dt, X[0], MET[b], LOG[0], XS[0])
+    ib = _element_inputs(X0[b + 1], PRM[b + 1], OPT[b + 1], table, half_dt, X[1], MET[b + 1], LOG[1], XS[1])
+    works = (LoopWork(np.zeros(5), np.zeros(N_PLANT)), LoopWork(np.zeros(5), np.zeros(N_PLANT)))
+    _integrate_group(X, XS, KS, LOG, SLOG, (ia, ib), works, PREV, np.zeros(2, np.int64), np.zeros(2, np.bool_),
+                     np.zeros(2, np.int64), dt, n_steps, A, bw, cc, sampled, save_every,
+                     TS[b : b + 2], MET[b : b + 2])  # fmt: skip
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def run_batch_pairs(X0, PRM, OPT, table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every, TS, MET):
+    """:func:`run_batch` with two elements per ``prange`` iteration in lockstep."""
+    B = X0.shape[0]
+    for g in prange((B + 1) // 2):
+        b = 2 * g
+        if b + 1 < B:
+            run_pair(X0, PRM, OPT, b, table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every, TS, MET)
+        else:
+            run_element(
+                X0[b], PRM[b], OPT[b], table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every, TS[b], MET[b]
+            )
+
+
+@njit(cache=True, error_model="numpy")
+def run_quad(X0, PRM, OPT, b, table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every, TS, MET):
+    """Elements ``b … b + 3`` in lockstep (:func:`_integrate_group` with K = 4)."""
+    ns, nx = bw.shape[0], X0.shape[1]
+    X = np.zeros((4, nx))
+    XS = np.zeros((4, nx))
+    KS = np.zeros((4, ns, nx))
+    LOG = np.zeros((4, LOG_SIZE))
+    SLOG = np.zeros((4, LOG_SIZE))
+    PREV = np.zeros((4, 8))
+    i0 = _element_inputs(X0[b], PRM[b], OPT[b], table, half_dt, X[0], MET[b], LOG[0], XS[0])
+    i1 = _element_inputs(X0[b + 1], PRM[b + 1], OPT[b + 1], table, half_dt, X[1], MET[b + 1], LOG[1], XS[1])
+    i2 = _element_inputs(X0[b + 2], PRM[b + 2], OPT[b + 2], table, half_dt, X[2], MET[b + 2], LOG[2], XS[2])
+    i3 = _element_inputs(X0[b + 3], PRM[b + 3], OPT[b + 3], table, half_dt, X[3], MET[b + 3], LOG[3], XS[3])
+    works = (
+        LoopWork(np.zeros(5), np.zeros(N_PLANT)), LoopWork(np.zeros(5), np.zeros(N_PLANT)),
+        LoopWork(np.zeros(5), np.zeros(N_PLANT)), LoopWork(np.zeros(5), np.zeros(N_PLANT)),
+    )  # fmt: skip
+    _integrate_group(X, XS, KS, LOG, SLOG, (i0, i1, i2, i3), works, PREV, np.zeros(4, np.int64),
+                     np.zeros(4, np.bool_), np.zeros(4, np.int64), dt, n_steps, A, bw, cc, sampled, save_every,
+                     TS[b : b + 4], MET[b : b + 4])  # fmt: skip
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def run_batch_quads(X0, PRM, OPT, table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every, TS, MET):
+    """:func:`run_batch` with four elements per ``prange`` iteration in lockstep (the tail one by one)."""
+    B = X0.shape[0]
+    for g in prange((B + 3) // 4):
+        b = 4 * g
+        if b + 3 < B:
+            run_quad(X0, PRM, OPT, b, table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every, TS, MET)
+        else:
+            for e in range(b, B):
+                run_element(
+                    X0[e], PRM[e], OPT[e], table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every, TS[e], MET[e]
+                )
