@@ -53,6 +53,7 @@ from ..sim.blocks import extent, index
 from ..sim.rk import combine, stage_state
 from ..sim.signals import gauss_knots, signal_key, splitmix64, standard_normal, uniform01
 from ..sim.status import ExitStatus
+from ..sim.views import block_view
 
 MODE_TORQUE, MODE_ATTITUDE = 0, 1
 #: Joint state of an element: the plant block (Euler model), the differentiator X1, X2 (5.31), ψd.
@@ -105,13 +106,15 @@ KEY_OBSERVATION = signal_key("env.observation")
 
 
 # --------------------------------------------------------------------------- physics
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def env_rates(t, t_held, s, cmd, mode, yaw_rate, prm, plant, opt, knots, wknots, ptrue, hold, ds, forces):
     """Joint derivative of an element's state at one Runge-Kutta stage; writes ``ds`` (N_STATE,).
 
     Torque mode applies ``cmd = (u_T, τ)``. Attitude mode runs the ``ii`` inner loop for
     ``η2d = (cmd0, cmd1, ψd)`` behind the tracking differentiator (5.31), with the gyroscopic
-    term and Ω from the engine's fixed point, and applies ``u_T = cmd3``.
+    term and Ω from the engine's fixed point, and applies ``u_T = cmd3``. Inlined into
+    :func:`advance` (``inline="always"``): as a call it cost about a fifth of the physics step
+    (``benchmarks/ab_kernel.py``, ``benchmarks/results/kernel_profile.json``).
 
     Args:
         t: Stage time, s.
@@ -131,12 +134,12 @@ def env_rates(t, t_held, s, cmd, mode, yaw_rate, prm, plant, opt, knots, wknots,
         forces: Output commanded rotor forces (before clipping), N, shape (4,).
 
     """
-    nom = prm[P.nominal :]
+    nom = block_view(prm, P.nominal)
     sign = plant[PLANT_P.omega_sign]
-    true_parameters(t, plant, prm[P.uncertainty :], opt[O.uncertainty_kind :], knots, ptrue)
-    d = disturbance(t_held, prm[P.disturbance :], opt[O.disturbance], opt[O.seed])
-    wind = wind_velocity(t, prm[P.wind :], opt[O.wind], wknots)
-    xp = s[E.plant :]
+    true_parameters(t, plant, block_view(prm, P.uncertainty), block_view(opt, O.uncertainty_kind), knots, ptrue)
+    d = disturbance(t_held, block_view(prm, P.disturbance), opt[O.disturbance], opt[O.seed])
+    wind = wind_velocity(t, block_view(prm, P.wind), opt[O.wind], wknots)
+    xp = block_view(s, E.plant)
     eta = (xp[X.att0], xp[X.att1], xp[X.att2])
     trig = euler_trig(eta[0], eta[1], eta[2])
     if mode == MODE_TORQUE:
@@ -150,10 +153,10 @@ def env_rates(t, t_held, s, cmd, mode, yaw_rate, prm, plant, opt, knots, wknots,
         eta_d = (cmd[0], cmd[1], s[E.psi_d] if yaw_rate else cmd[2])
         X1 = (s[E.td], s[E.td + 1], s[E.td + 2])
         X2 = (s[E.td + 3], s[E.td + 4], s[E.td + 5])
-        X2dot = differentiator_acceleration(prm[P.differentiator :], X1, X2, eta_d)
-        tau0, _z = ii.torque_trig(prm[P.controller :], nom, trig, eta, nu, eta_d, X2, X2dot)
+        X2dot = differentiator_acceleration(block_view(prm, P.differentiator), X1, X2, eta_d)
+        tau0, _z = ii.torque_trig(block_view(prm, P.controller), nom, trig, eta, nu, eta_d, X2, X2dot)
         thrust = cmd[3]
-        tau, f_cmd, _omega_c = omega_fixed_point(prm[P.actuation :], nom, sign, thrust, tau0, _II_GYRO, nu)
+        tau, f_cmd, _omega_c = omega_fixed_point(block_view(prm, P.actuation), nom, sign, thrust, tau0, _II_GYRO, nu)
         for a in range(3):
             ds[E.td + a] = X2[a]
             ds[E.td + 3 + a] = X2dot[a]
@@ -161,9 +164,8 @@ def env_rates(t, t_held, s, cmd, mode, yaw_rate, prm, plant, opt, knots, wknots,
     for i in range(4):
         forces[i] = f_cmd[i]
     f = apply_command(nom, hold, thrust, tau, f_cmd, False)[3]
-    plant_rates(
-        xp, trig, thrust_axis_trig(trig), f[0], f[1], f[2], f[3], ptrue, sign, d, wind, False, False, ds[E.plant :]
-    )
+    dxp = block_view(ds, E.plant)
+    plant_rates(xp, trig, thrust_axis_trig(trig), f[0], f[1], f[2], f[3], ptrue, sign, d, wind, False, False, dxp)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -176,14 +178,14 @@ def step_status(t, s, forces, prm, opt, table, half_dt, cfg):
     bad = False
     for i in range(N_STATE):
         bad |= not math.isfinite(s[i])
-    pos_d, vel_d, _acc, _psi = reference_at(t, prm[P.reference :], opt[O.reference], table, half_dt)
+    pos_d, vel_d, _acc, _psi = reference_at(t, block_view(prm, P.reference), opt[O.reference], table, half_dt)
     e2 = 0.0
     for a in range(3):
         e2 += (s[E.plant + X.x + a] - pos_d[a]) ** 2
     over = False
     for i in range(4):
         over |= forces[i] > prm[P.run + LL.limit_rotor_force]
-    code = exit_status(bad, over, s[E.plant + X.att1], math.sqrt(e2), 1.0, prm[P.run :])
+    code = exit_status(bad, over, s[E.plant + X.att1], math.sqrt(e2), 1.0, block_view(prm, P.run))
     if code != ExitStatus.OK:
         return code.value
     for a in range(3):
@@ -265,8 +267,8 @@ def observe(t, frame, f, opt, prm, cfg, table):
     Gaussian noise of ``sensor.*_sigma`` (stream ``env.observation`` of the episode's seed, sample
     index ``frame``); NaN becomes 0 and every entry is clipped to the observation box.
     """
-    s = f[EF.state :]
-    pos_d, vel_d, _acc, _psi = reference_at(t, prm[P.reference :], opt[O.reference], table, 0.5 * cfg[EC.dt])
+    s = block_view(f, EF.state)
+    pos_d, vel_d, _acc, _psi = reference_at(t, block_view(prm, P.reference), opt[O.reference], table, 0.5 * cfg[EC.dt])
     o = f[EF.obs : EF.obs + 12]
     e2 = 0.0
     for a in range(3):
@@ -393,7 +395,7 @@ def step_element(a_in, f, iv, knots, wknots, prm, cfg, icfg, table, A, bw, cc, k
     skip = icfg[EO.frame_skip]
     dt = cfg[EC.dt]
     frame = iv[EI.frame]
-    opt = iv[EI.opt :]
+    opt = block_view(iv, EI.opt)
     steps, code = advance(frame * skip * dt, skip, f, opt, knots, wknots, prm, cfg, mode, yaw_rate, table, A, bw,
                           cc, k, xs, scratch)  # fmt: skip
     frame += 1
