@@ -161,13 +161,21 @@ def interleaved(a: argparse.Namespace) -> None:
             "median_vehicle_steps_per_cpu_s": n / statistics.median(r["cpu"]),
             "identical_to_A": r["identical_to_first"],
         }
-    summary["B_over_A"] = {
-        k: summary[a.b][k] / summary[a.a][k] for k in summary[a.a] if k.endswith("_s")
-    }
+    summary["B_over_A"] = {k: summary[a.b][k] / summary[a.a][k] for k in summary[a.a] if k.endswith("_s")}
     print(json.dumps(summary, indent=1))
     if a.out:
-        write_json(a.out, {"case": a.case, "args": vars(a) | {"out": str(a.out)}, "machine": machine_info(),
-                           "load_before": load, "runs": res, "summary": summary, "load_average_end": load_average()})
+        write_json(
+            a.out,
+            {
+                "case": a.case,
+                "args": vars(a) | {"out": str(a.out)},
+                "machine": machine_info(),
+                "load_before": load,
+                "runs": res,
+                "summary": summary,
+                "load_average_end": load_average(),
+            },
+        )
 
 
 def main() -> None:
