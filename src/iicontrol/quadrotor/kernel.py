@@ -299,3 +299,100 @@ def run_batch(X0, PRM, OPT, table, half_dt, dt, n_steps, A, bw, cc, sampled, sav
         run_element(
             X0[b], PRM[b], OPT[b], table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every, TS[b], MET[b]
         )
+
+
+_closed_loop_rhs_inlined = njit(error_model="numpy", _nrt=False, inline="always")(closed_loop_rhs.py_func)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _integrate_fused(x, xs, k, log, scratch_log, inp, work, prev, dt, n_steps, A, bw, cc, sampled, save_every, ts, met):
+    ns = bw.shape[0]
+    prm, opt = inp.prm, inp.opt
+    duration = prm[P.run + LL.duration]
+    observer = opt[O.observer]
+    hold = work.hold
+    nx = x.shape[0] if observer != ObserverKind.NONE else S.CTRL + STATE_SIZES[opt[O.controller]]
+    for i in range(x.shape[0]):
+        xs[i] = x[i]
+    quat = opt[O.attitude_model] == AttitudeModel.QUATERNION
+    rows = 0
+    n_save = ts.shape[0]
+    next_save = 0
+    t = 0.0
+    stop = False
+    for n in range(n_steps + 1):
+        t = n * dt
+        hold[4] = 0.0
+        for s in range(ns):  # one call site of the inlined right-hand side; stage 0 reads xs == x
+            if s > 0:
+                stage_state(x, k, A, s, dt, nx, xs)
+            first = s == 0
+            _closed_loop_rhs_inlined(
+                t + cc[s] * dt, t + cc[s] * dt * (1.0 - 1e-6), xs, inp, work, k[s], log if first else scratch_log, first
+            )
+            if not first:
+                continue
+            e_pos = accumulate_metrics(n, t, dt, log, prev, met, duration, observer)
+            code = divergence_code(x, log, prm, e_pos)
+            if n == next_save or code != ExitStatus.OK:
+                if rows < n_save and (code != ExitStatus.NON_FINITE):
+                    for i in range(LOG_SIZE):
+                        ts[rows, i] = log[i]
+                    rows += 1
+                if n == next_save:
+                    next_save += save_every
+            met[M.steps] = n
+            if code != ExitStatus.OK:
+                met[M.status] = code.value
+                met[M.diverged_at] = t
+                stop = True
+                break
+            if n == n_steps:
+                stop = True
+                break
+            if sampled:
+                hold[4] = 1.0
+        if stop:
+            break
+        combine(x, k, bw, dt, nx, xs)
+        if quat:
+            renormalise_quaternion(x)
+        for i in range(nx):
+            xs[i] = x[i]
+    met[M.t_end] = t
+    met[M.rows] = rows
+
+
+@njit(cache=True, error_model="numpy")
+def run_element_fused(x0, prm, opt, table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every, ts, met):
+    """:func:`run_element` with the inlined right-hand side (:func:`_integrate_fused`)."""
+    ns = bw.shape[0]
+    nx = x0.shape[0]
+    x = x0.copy()
+    xs = np.zeros(nx)
+    k = np.zeros((ns, nx))
+    log = np.zeros(LOG_SIZE)
+    scratch_log = np.zeros(LOG_SIZE)
+    prev = np.zeros(8)
+    up, kinds = block_view(prm, P.uncertainty), block_view(opt, O.uncertainty_kind)
+    knots = uncertainty_knots(up, kinds, opt[O.seed], prm[P.run + LL.duration])
+    wind = wind_knots(block_view(prm, P.wind), opt[O.wind], opt[O.seed], prm[P.run + LL.duration])
+    inp = LoopInputs(prm, opt, knots, table, half_dt, wind)
+    for i in range(METRIC_SIZE):
+        met[i] = 0.0
+    met[M.rotor_force_min] = np.inf
+    met[M.rotor_force_max] = -np.inf
+    met[M.pos_err_max_20_30] = -1.0
+    met[M.diverged_at] = np.nan
+    initialise(x, inp, LoopWork(np.zeros(5), np.zeros(N_PLANT)), xs, log)
+    work = LoopWork(np.zeros(5), np.zeros(N_PLANT))
+    _integrate_fused(x, xs, k, log, scratch_log, inp, work, prev, dt, n_steps, A, bw, cc, sampled, save_every, ts, met)
+
+
+@njit(cache=True, error_model="numpy")
+def run_batch_serial_fused(X0, PRM, OPT, table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every, TS, MET):
+    """:func:`run_batch_serial` with :func:`run_element_fused`."""
+    for b in range(X0.shape[0]):
+        run_element_fused(
+            X0[b], PRM[b], OPT[b], table, half_dt, dt, n_steps, A, bw, cc, sampled, save_every, TS[b], MET[b]
+        )
