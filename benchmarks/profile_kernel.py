@@ -414,6 +414,7 @@ def engine_step(variant: str, calls: int, repeats: int) -> dict:
         "integrate_B1_ns_per_step_min": min(walls),
         "run_batch_B1024_wall_ns_per_vehicle_step": statistics.median(batch),
         "run_batch_B1024_vehicle_steps_per_s": 1e9 / statistics.median(batch),
+        "run_batch_B1024_best_wall_ns_per_vehicle_step": min(batch),
     }
 
 
@@ -552,8 +553,8 @@ def main() -> None:
         "yardstick_step_B1_ns": report["yardstick"]["step_B1_ns_per_step"],
         "engine_to_yardstick_step_ratio_B1": report["yardstick"]["step_B1_ns_per_step"]
         / ii["engine step"]["integrate_B1_ns_per_step"],
-        "engine_to_yardstick_B1024": report["yardstick"]["B1024_best_wall_ns_per_vehicle_step"]
-        / ii["engine step"]["run_batch_B1024_wall_ns_per_vehicle_step"],
+        "engine_to_yardstick_B1024_best_of_repeats": report["yardstick"]["B1024_best_wall_ns_per_vehicle_step"]
+        / ii["engine step"]["run_batch_B1024_best_wall_ns_per_vehicle_step"],
     }
     report["machine"]["load_average_end"] = load_average()
     write_json(a.out, report)

@@ -113,8 +113,9 @@ def env_rates(t, t_held, s, cmd, mode, yaw_rate, prm, plant, opt, knots, wknots,
     Torque mode applies ``cmd = (u_T, τ)``. Attitude mode runs the ``ii`` inner loop for
     ``η2d = (cmd0, cmd1, ψd)`` behind the tracking differentiator (5.31), with the gyroscopic
     term and Ω from the engine's fixed point, and applies ``u_T = cmd3``. Inlined into
-    :func:`advance` (``inline="always"``): as a call it cost about a fifth of the physics step
-    (``benchmarks/ab_kernel.py``, ``benchmarks/results/kernel_profile.json``).
+    :func:`advance` (``inline="always"``), its views taken by ``block_view``: together 1.15 to 1.3
+    times the physics steps per second of a call with numpy slices
+    (``benchmarks/results/throughput_experiments.json``).
 
     Args:
         t: Stage time, s.
