@@ -22,11 +22,12 @@ setup: $(STAMP)
 reproduce: $(STAMP)
 	$(BIN)/iicontrol reproduce --out out --jobs $(JOBS)
 
+# the two test processes keep both cores busy: figures are drawn in the test process itself
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow"
+	IICONTROL_FIGURE_WORKERS=1 $(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow"
 
 test-slow: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m slow
+	IICONTROL_FIGURE_WORKERS=1 $(BIN)/python -m pytest -q -n 2 --dist loadfile -m slow
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

@@ -101,13 +101,17 @@ def animate_run_directory(
 def animate_reproduction(out: str | Path, scenarios: Iterable[str]) -> list[Path]:
     """Write :data:`ANIMATION_FILE` into ``out/<name>/`` for the :data:`REPRODUCE_ANIMATIONS` among ``scenarios``.
 
-    An animation newer than the scenario's ``summary.json`` is kept (the scenario was not rerun).
+    An animation newer than the scenario's ``summary.json`` is kept (the scenario was not rerun). The
+    animations are encoded at once, one process per core (:func:`iicontrol.plots._parallel.draw_jobs`);
+    each file is the same as when encoded alone.
 
     Returns:
         The animations written.
 
     """
-    written = []
+    from ..plots._parallel import FigureJob, draw_jobs
+
+    jobs = []
     for name in REPRODUCE_ANIMATIONS:
         folder = Path(out) / name
         target = folder / ANIMATION_FILE
@@ -116,6 +120,11 @@ def animate_reproduction(out: str | Path, scenarios: Iterable[str]) -> list[Path
             continue
         if target.is_file() and target.stat().st_mtime >= summary.stat().st_mtime:
             continue
-        animate_run_directory(folder, target, fps=REPRODUCE_FPS, speed=REPRODUCE_SPEED)
-        written.append(target)
-    return written
+        jobs.append(FigureJob(_animate_into, (folder, target)))
+    return [path for paths in draw_jobs(jobs) for path in paths]
+
+
+def _animate_into(folder: Path, target: Path) -> list[Path]:
+    """Encode the reproduction's animation of scenario folder ``folder`` into ``target``; return ``[target]``."""
+    animate_run_directory(folder, target, fps=REPRODUCE_FPS, speed=REPRODUCE_SPEED)
+    return [target]

@@ -20,6 +20,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
+from ..errors import ConfigError
+
 
 class FigureJob(NamedTuple):
     """One figure: ``function(*args)`` draws it and returns the paths written.
@@ -48,17 +50,42 @@ def available_cores() -> int:
         return os.cpu_count() or 1
 
 
+WORKERS_VARIABLE = "IICONTROL_FIGURE_WORKERS"
+"""Environment variable capping the figure processes (a whole number >= 1; 1 draws every figure here).
+
+For callers that already keep every core busy, e.g. a test suite run by ``pytest -n``.
+"""
+
+
+def _worker_cap() -> int | None:
+    text = os.environ.get(WORKERS_VARIABLE)
+    if text is None or not text.strip():
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise ConfigError(f"{WORKERS_VARIABLE}={text!r}: expected a whole number >= 1 (1: no figure processes)")
+    return value
+
+
 def figure_workers(jobs: int) -> int:
     """Return the number of processes that draw ``jobs`` figures (1: here, one after another).
 
-    One per core, at most one per figure; 1 for one job or one core, without ``fork``, and inside a
-    worker process.
+    One per core, at most one per figure and at most :data:`WORKERS_VARIABLE` when set; 1 for one job
+    or one core, without ``fork``, and inside a worker process.
+
+    Raises:
+        ConfigError: When :data:`WORKERS_VARIABLE` is set to anything but a whole number >= 1.
+
     """
     import multiprocessing
 
+    cap = _worker_cap()
     if jobs < 2 or not sys.platform.startswith("linux") or multiprocessing.parent_process() is not None:
         return 1
-    return max(1, min(jobs, available_cores()))
+    return max(1, min(jobs, available_cores(), cap or jobs))
 
 
 def _draw(index: int) -> list[Path]:

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from test_figures import diverged_run, make_run  # the synthetic runs of the figure tests (same folder)
 
+from iicontrol.errors import ConfigError
 from iicontrol.plots import _parallel, sets
 from iicontrol.plots._parallel import FigureJob, draw_jobs, figure_workers
 
@@ -51,6 +52,7 @@ def test_a_failing_figure_raises_after_the_others(tmp_path: Path, monkeypatch: p
 
 
 def test_workers_one_job_one_core_and_inside_a_worker(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv(_parallel.WORKERS_VARIABLE, raising=False)
     monkeypatch.setattr(_parallel, "available_cores", lambda: 4)
     assert figure_workers(1) == 1
     expected = 3 if sys.platform.startswith("linux") else 1
@@ -68,3 +70,15 @@ def test_job_order_is_kept_whatever_the_weights(tmp_path: Path, monkeypatch: pyt
     weights = np.array([1.0, 5.0, 2.0, 4.0])
     jobs = [FigureJob(_writes, (tmp_path / f"f{i}",), float(w)) for i, w in enumerate(weights)]
     assert draw_jobs(jobs) == [[tmp_path / f"f{i}"] for i in range(len(weights))]
+
+
+def test_the_environment_variable_caps_the_workers(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(_parallel, "available_cores", lambda: 4)
+    monkeypatch.setenv(_parallel.WORKERS_VARIABLE, "2")
+    assert figure_workers(9) == (2 if sys.platform.startswith("linux") else 1)
+    monkeypatch.setenv(_parallel.WORKERS_VARIABLE, "1")
+    assert figure_workers(9) == 1
+    for bad in ("0", "two", "-3"):
+        monkeypatch.setenv(_parallel.WORKERS_VARIABLE, bad)
+        with pytest.raises(ConfigError, match=f"IICONTROL_FIGURE_WORKERS='{bad}': expected a whole number >= 1"):
+            figure_workers(9)
