@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import shutil
 from pathlib import Path
 
@@ -160,6 +161,21 @@ def test_parallel_jobs_give_the_same_numbers(reproduced, tmp_path):
         serial = json.loads((out / "ch5-nominal" / variant / "metrics.json").read_text())
         parallel = json.loads((tmp_path / "par" / "ch5-nominal" / variant / "metrics.json").read_text())
         assert parallel == serial  # same config + seed = same numbers, whatever the executor (random streams)
+
+
+@pytest.mark.slow
+def test_parallel_jobs_compile_the_kernels_when_the_cache_is_empty(tmp_path):
+    """A fresh machine: the worker processes compile the kernels themselves (numba rereads its settings then)."""
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "empty-kernel-cache")}
+    args = ["reproduce", "--scenario", "ch5-robustness-bound", "--scenario", "ch6-observers", "--jobs", "2",
+            "--set", "sim.duration=0.5", "--no-report", "--out", str(tmp_path / "out")]  # fmt: skip
+    done = subprocess.run([sys.executable, "-m", "iicontrol.cli", *args], env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert not (tmp_path / "out" / "errors.txt").exists()
+    assert {r["status"] for r in _csv_rows(tmp_path / "out" / "summary.csv")} == {"ok"}
 
 
 # --------------------------------------------------------------------------- failures and bad input

@@ -261,7 +261,16 @@ def _run_one(
 
 
 def _worker_init(threads: int) -> None:
-    os.environ["NUMBA_NUM_THREADS"] = str(max(1, threads))
+    """Give a worker process its share of the cores for the kernels' parallel loops.
+
+    ``numba.set_num_threads``, not the ``NUMBA_NUM_THREADS`` variable: numba rereads its environment
+    whenever it compiles, and a variable changed after its thread pool started makes the first
+    compilation fail (a worker compiles when the kernel cache is empty). The numbers do not depend
+    on the thread count.
+    """
+    import numba
+
+    numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
 
 
 class _Bar:
