@@ -277,3 +277,25 @@ def boundaries(table) -> dict[str, dict[str, float | None]]:
             per[f"{float(m):g}"] = float(bad.min()) if len(bad) else None
         out[str(controller)] = per
     return out
+
+
+def map_counts(table) -> dict[str, dict[str, Any]]:
+    """Per controller of a :func:`stability_map` table: the counts the report and summaries read.
+
+    Returns:
+        Controller -> ``runs``, ``stable`` (number of stable grid points), ``smallest_unstable_A_at_m1``
+        (the boundary at the default frequencies) and ``smallest_unstable_A_any_m`` (None: every tested
+        amplitude was stable).
+
+    """
+    bounds = boundaries(table)
+    out: dict[str, dict[str, Any]] = {}
+    for controller, own in table.groupby("controller", sort=False):
+        per = bounds[str(controller)]
+        out[str(controller)] = {
+            "runs": len(own),
+            "stable": int(own["stable"].sum()),
+            "smallest_unstable_A_at_m1": per.get("1"),
+            "smallest_unstable_A_any_m": min((a for a in per.values() if a is not None), default=None),
+        }
+    return out

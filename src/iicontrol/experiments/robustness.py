@@ -123,7 +123,7 @@ def run_uncertain(request: RunRequest) -> ScenarioOutcome:
 # --------------------------------------------------------------------------- ch5-stability-map
 def run_stability_map(request: RunRequest) -> ScenarioOutcome:
     """Stability over amplitude × frequency multiplier per variant; table and heat maps (thesis 5.4.2)."""
-    from ..analysis.stability import boundaries, stability_map
+    from ..analysis.stability import boundaries, map_counts, stability_map
     from ..plots import maps
 
     scn = request.scenario
@@ -140,16 +140,8 @@ def run_stability_map(request: RunRequest) -> ScenarioOutcome:
         )
     wall = time.perf_counter() - start
     bounds = boundaries(table)
-    per_variant: dict[str, Any] = {}
-    for v in configs:
-        own = table[table["controller"] == v]
-        at_one = bounds[v].get("1")
-        per_variant[v] = {
-            "runs": len(own),
-            "stable": int(own["stable"].sum()),
-            "smallest_unstable_A_at_m1": at_one,
-            "smallest_unstable_A_any_m": min((a for a in bounds[v].values() if a is not None), default=None),
-        }
+    counts = map_counts(table)
+    per_variant: dict[str, Any] = {v: counts[v] for v in configs}
     summary = {
         "scenario": scn.name,
         "variants": per_variant,

@@ -78,7 +78,7 @@ def map_tuned(tuned: Mapping[str, dict[str, Any]], seed_offset: int) -> dict[str
     """
     import numpy as np
 
-    from ..analysis.stability import boundaries, stability_map
+    from ..analysis.stability import map_counts, stability_map
 
     scn = load_scenario(MAP)
     opts = scn.options()
@@ -88,16 +88,8 @@ def map_tuned(tuned: Mapping[str, dict[str, Any]], seed_offset: int) -> dict[str
         configs[v] = scn.validate(v, {**tuned[v], "sim.seed": seed})
     amplitudes = np.geomspace(opts.amplitude_min, opts.amplitude_max, opts.n_amplitudes).tolist()
     table = stability_map(configs, amplitudes=amplitudes, multipliers=list(opts.frequency_multipliers))
-    bounds = boundaries(table)
-    out: dict[str, dict[str, Any]] = {}
-    for v in CONTROLLERS:
-        own = table[table["controller"] == v]
-        out[v] = {
-            "status": "ok", "runs": len(own), "stable": int(own["stable"].sum()),
-            "smallest_unstable_A_at_m1": bounds[v].get("1"),
-            "smallest_unstable_A_any_m": min((a for a in bounds[v].values() if a is not None), default=None),
-        }  # fmt: skip
-    return out
+    counts = map_counts(table)
+    return {v: {"status": "ok", **counts[v]} for v in CONTROLLERS}
 
 
 def write_robustness(out: Path, tuned: Mapping[str, dict[str, Any]], seed_offset: int, fmt: str,

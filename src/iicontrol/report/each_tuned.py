@@ -16,18 +16,21 @@ docs/tuning.md). From it the report takes:
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from . import html as h
 from .claim_types import EACH_TUNED_DOUBLED, SUFFIXES
+from .claims import fmt_number
 from .collect import ScenarioOutput, chapter_of, read_json
 
 TUNING_FILE = "tuning.json"
 """Name of the tuning record at the top of a reproduction tree."""
 MAP = "ch5-stability-map"
+_BUDGETS = (("thesis", "thesis", "metrics_thesis"), ("tuned", "tuned", "metrics"),
+            ("twice the budget", "tuned_doubled", "metrics_doubled"))  # fmt: skip
+"""Label, ``training_objective`` key and metrics key of the thesis gains and the two budgets' gains."""
 
 
 def read_tuning(out: str | Path) -> dict[str, Any]:
@@ -83,16 +86,6 @@ def _mapping(x: Any) -> Mapping[str, Any]:
     return x if isinstance(x, Mapping) else {}
 
 
-def _value(x: Any) -> str:
-    if isinstance(x, bool) or x is None:
-        return "—"
-    if isinstance(x, (int, float)):
-        return "—" if not math.isfinite(x) else f"{x:.4g}"
-    if isinstance(x, list):
-        return "[" + ", ".join(_value(v) for v in x) + "]"
-    return str(x)
-
-
 def _gains(study: Mapping[str, Any]) -> str:
     rows = []
     tuned, twice = _mapping(study.get("tuned")), _mapping(study.get("tuned_doubled"))
@@ -101,8 +94,8 @@ def _gains(study: Mapping[str, Any]) -> str:
         if not isinstance(p, Mapping):
             continue
         key = str(p.get("key"))
-        rows.append(f"{h.esc(key)}: {_value(p.get('thesis'))} → {_value(tuned.get(key))} "
-                    f"(twice the budget: {_value(twice.get(key))})")  # fmt: skip
+        rows.append(f"{h.esc(key)}: {fmt_number(p.get('thesis'))} → {fmt_number(tuned.get(key))} "
+                    f"(twice the budget: {fmt_number(twice.get(key))})")  # fmt: skip
     return "<br>".join(rows)
 
 
@@ -119,18 +112,18 @@ def tuning_rows(tuning: Mapping[str, Any]) -> list[list[str]]:
             continue
         objective = str(study.get("objective"))
         robust = _mapping(study.get("robust"))
-        how = f"<code>{h.esc(objective)}</code>, {h.esc(_value(study.get('horizon')))} s runs"
+        how = f"<code>{h.esc(objective)}</code>, {h.esc(fmt_number(study.get('horizon')))} s runs"
         if isinstance(robust.get("samples"), int) and robust["samples"] > 1:
             how += f", {h.esc(str(robust.get('aggregate')))} over {h.esc(str(robust.get('samples')))} seeds"
         constraint = study.get("constraint")
         if isinstance(constraint, Mapping):
-            how += "".join(f"; {h.esc(k)} ≤ {_value(v)} s" for k, v in constraint.items())
+            how += "".join(f"; {h.esc(k)} ≤ {fmt_number(v)} s" for k, v in constraint.items())
         train = _mapping(study.get("training_objective"))
-        held = {k: _mapping(study.get(k)).get(objective) for k in ("metrics_thesis", "metrics", "metrics_doubled")}
-        values = (f"training: thesis {_value(train.get('thesis'))}, tuned {_value(train.get('tuned'))}, "
-                  f"twice the budget {_value(train.get('tuned_doubled'))}<br>held-out seed "
-                  f"{h.esc(str(study.get('heldout_seed')))}, full length: thesis {_value(held['metrics_thesis'])}, "
-                  f"tuned {_value(held['metrics'])}, twice the budget {_value(held['metrics_doubled'])}")  # fmt: skip
+        held = {key: _mapping(study.get(key)).get(objective) for _, _, key in _BUDGETS}
+        train_text = ", ".join(f"{label} {fmt_number(train.get(key))}" for label, key, _ in _BUDGETS)
+        held_text = ", ".join(f"{label} {fmt_number(held[key])}" for label, _, key in _BUDGETS)
+        values = (f"training: {train_text}<br>held-out seed {h.esc(str(study.get('heldout_seed')))}, "
+                  f"full length: {held_text}")  # fmt: skip
         rows.append([run, _gains(study), how, values])
     return rows
 
